@@ -1,0 +1,24 @@
+"""Selection and appearance functions, breakage matrices and impact products."""
+
+from vsikit.breakage.appearance import (
+    DEFAULT_BETA,
+    Appearance,
+    CubicAppearance,
+    T10Appearance,
+    appearance_from_name,
+)
+from vsikit.breakage.matrix import (
+    breakage_matrix,
+    cumulative_appearance_matrix,
+    impact_product,
+    repeated_impacts,
+)
+from vsikit.breakage.params import RockParameters
+from vsikit.breakage.selection import expected_selection, selection, threshold_energy_j_kg
+
+__all__ = [
+    "DEFAULT_BETA", "Appearance", "CubicAppearance", "RockParameters", "T10Appearance",
+    "appearance_from_name", "breakage_matrix", "cumulative_appearance_matrix",
+    "expected_selection", "impact_product", "repeated_impacts", "selection",
+    "threshold_energy_j_kg",
+]

@@ -1,0 +1,102 @@
+"""Rock breakage parameters and the thesis's published Table 3."""
+
+from __future__ import annotations
+
+import csv
+from dataclasses import dataclass, field, replace
+from importlib import resources
+
+import numpy as np
+
+from vsikit.breakage.appearance import DEFAULT_BETA, CubicAppearance
+from vsikit.errors import InputError
+
+
+@dataclass(frozen=True)
+class RockParameters:
+    """Breakage parameters of a rock for the selection-breakage model.
+
+    Parameters
+    ----------
+    f_mat:
+        Material breakage property ``f_mat`` in kg/(J·m) (thesis Eq. 1).
+    e0_min:
+        Threshold scale ``E0_min`` in J/kg·m^alpha: ``W_m,min = E0_min x^(-alpha)``
+        with ``x`` in metres (vsikit's reading of Table 3, MODEL.md §3).
+    alpha:
+        Size exponent of the threshold (dimensionless, typically 0.8 - 1.0).
+    beta:
+        Cubic appearance coefficients beta1..beta4 (thesis Eq. 2).
+    name:
+        A label (site, rock type) for reports.
+
+    Examples
+    --------
+    >>> rock = RockParameters(f_mat=1.36, e0_min=15.45, alpha=0.85, name="Källered")
+    >>> rock.beta == DEFAULT_BETA
+    True
+    """
+
+    f_mat: float
+    e0_min: float
+    alpha: float
+    beta: tuple[float, float, float, float] = DEFAULT_BETA
+    name: str = ""
+
+    def __post_init__(self) -> None:
+        for key in ("f_mat", "e0_min", "alpha"):
+            v = float(getattr(self, key))
+            if not np.isfinite(v) or v < 0:
+                raise InputError(f"must be a finite number >= 0, got {v}", field=key)
+            object.__setattr__(self, key, v)
+        if len(tuple(self.beta)) != 4:
+            raise InputError("beta needs four coefficients beta1..beta4", field="beta")
+        object.__setattr__(self, "beta", tuple(float(b) for b in self.beta))
+
+    @property
+    def appearance(self) -> CubicAppearance:
+        """The cubic appearance function of these parameters."""
+        return CubicAppearance(self.beta)
+
+    def with_values(self, **changes: object) -> RockParameters:
+        """A copy with some fields changed."""
+        return replace(self, **changes)  # type: ignore[arg-type]
+
+    def as_dict(self) -> dict[str, object]:
+        """Plain values for JSON."""
+        return {"f_mat": self.f_mat, "e0_min": self.e0_min, "alpha": self.alpha,
+                "beta": list(self.beta), "name": self.name}
+
+
+@dataclass(frozen=True)
+class PublishedRock:
+    """One row of the thesis's Table 3 (Grunditz 2021, Paper C)."""
+
+    rock_type: str
+    site: str
+    top_size_mm: float
+    feed_source: str
+    params: RockParameters = field(repr=False)
+
+    @property
+    def label(self) -> str:
+        """``"Rock type, Site (top size mm)"``."""
+        return f"{self.rock_type}, {self.site} ({self.top_size_mm:g} mm)"
+
+
+def thesis_table3() -> list[PublishedRock]:
+    """The 19 published rows of the thesis's Table 3, with the default beta.
+
+    >>> rows = thesis_table3()
+    >>> len(rows), rows[0].site, rows[0].params.f_mat
+    (19, 'Ubbarp', 0.25)
+    """
+    text = resources.files("vsikit.data").joinpath("thesis_table3.csv").read_text("utf-8")
+    out = []
+    for r in csv.DictReader(text.splitlines()):
+        label = f"{r['rock_type']}, {r['site']} ({r['top_size_mm']} mm)"
+        params = RockParameters(float(r["f_mat"]), float(r["e0_min"]), float(r["alpha"]),
+                                name=label)
+        out.append(PublishedRock(r["rock_type"], r["site"], float(r["top_size_mm"]),
+                                 r["feed_source"], params))
+    return out

@@ -1,0 +1,89 @@
+"""Vogel-Peukert selection (thesis Eq. 1) with the size-scaled threshold of MODEL.md §3."""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+
+def threshold_energy_j_kg(x_m: ArrayLike, e0_min: float, alpha: float) -> NDArray[np.float64]:
+    """Mass-specific threshold energy ``W_m,min,i = E0_min * x_i ** (-alpha)`` (J/kg).
+
+    ``x_m`` is the representative class size in **metres**. This is vsikit's reading
+    of the thesis's Table 3 (MODEL.md §3): with ``alpha = 1`` it reduces to
+    Vogel & Peukert's ``x * W_m,min = const``.
+
+    >>> round(float(threshold_energy_j_kg(0.01, 20.0, 1.0)), 6)
+    2000.0
+    """
+    x = np.asarray(x_m, dtype=float)
+    return e0_min * x ** (-alpha)
+
+
+def selection(
+    x_m: ArrayLike,
+    energy_j_kg: ArrayLike,
+    f_mat: float,
+    e0_min: float,
+    alpha: float,
+    k: float = 1.0,
+) -> NDArray[np.float64]:
+    """Breakage probability ``S_i = 1 - exp(-f_mat x_i k max(0, W - W_m,min,i))``.
+
+    Parameters
+    ----------
+    x_m:
+        Representative class sizes (m), shape ``(n,)``.
+    energy_j_kg:
+        Mass-specific impact energy (J/kg); broadcasts against ``x_m`` (a scalar, one
+        value per class, or a batch ``(m, n)``).
+    f_mat:
+        Material breakage property, kg/(J·m).
+    e0_min, alpha:
+        Threshold scale (J/kg·m^alpha) and size exponent, see :func:`threshold_energy_j_kg`.
+    k:
+        Number of impacts at this energy in Eq. 1 (the thesis's ``k``).
+
+    Examples
+    --------
+    >>> s = selection([0.01, 0.001], 5000.0, f_mat=1.0, e0_min=20.0, alpha=1.0)
+    >>> np.round(s, 4).tolist()
+    [1.0, 0.0]
+    """
+    x = np.asarray(x_m, dtype=float)
+    w = np.asarray(energy_j_kg, dtype=float)
+    excess = np.maximum(0.0, w - threshold_energy_j_kg(x, e0_min, alpha))
+    return -np.expm1(-f_mat * x * k * excess)
+
+
+def expected_selection(
+    x_m: ArrayLike,
+    energies_j_kg: ArrayLike,
+    weights: ArrayLike,
+    f_mat: float,
+    e0_min: float,
+    alpha: float,
+    k: float = 1.0,
+) -> NDArray[np.float64]:
+    """Selection as the expectation of Eq. 1 over an energy distribution per class.
+
+    Parameters
+    ----------
+    x_m:
+        Class sizes (m), shape ``(n,)``.
+    energies_j_kg:
+        Energy bin values (J/kg), shape ``(..., n, n_e)`` or ``(n_e,)``.
+    weights:
+        Probability of each bin per class, same trailing shape; each row sums to 1.
+
+    Examples
+    --------
+    >>> s = expected_selection([0.01], [[0.0, 5000.0]], [[0.5, 0.5]], 1.0, 20.0, 1.0)
+    >>> round(float(s[0]), 4)
+    0.5
+    """
+    x = np.asarray(x_m, dtype=float)[..., :, None]
+    w = np.asarray(energies_j_kg, dtype=float)
+    p = np.asarray(weights, dtype=float)
+    s = selection(x, w, f_mat, e0_min, alpha, k)
+    return np.sum(p * s, axis=-1)

@@ -1,0 +1,1 @@
+"""The ``vsikit`` command line: thin wrappers that parse, call the library and print."""

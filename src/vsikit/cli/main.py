@@ -1,0 +1,26 @@
+"""Entry point of the ``vsikit`` command: registers every command group."""
+
+from __future__ import annotations
+
+import typer
+
+from vsikit.cli import core
+
+app = typer.Typer(
+    name="vsikit",
+    help="Vertical shaft impact crusher models, calibration, DEM energies and plant simulation.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+
+core.register(app)
+
+
+def main() -> None:
+    """Run the command line."""
+    app()
+
+
+if __name__ == "__main__":  # pragma: no cover
+    main()

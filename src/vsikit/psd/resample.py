@@ -1,0 +1,162 @@
+"""Monotone resampling of cumulative passing onto a grid, and Pxx interpolation."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.interpolate import PchipInterpolator
+
+from vsikit.errors import InputError
+from vsikit.psd.grid import SizeGrid
+
+
+class OversizeWarning(UserWarning):
+    """The top measured sieve passes less than 100 %: the rest is kept as oversize."""
+
+
+def validate_passing(
+    sieves_mm: ArrayLike, passing_pct: ArrayLike, *, source: str | None = None,
+    first_row: int | None = None,
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Check a cumulative passing curve and return it as arrays (mm, %).
+
+    Sieves must be positive, strictly increasing and unique; passing must lie in
+    0 - 100 % and must not decrease with size; nothing may be NaN. Errors name the
+    source, the row (``first_row`` is the line of the first value) and the field.
+
+    >>> validate_passing([1, 2], [40, 30])
+    Traceback (most recent call last):
+    ...
+    vsikit.errors.InputError: row 2, field 'passing_pct': passing decreases with size: 30 % at 2 mm after 40 % at 1 mm
+    """
+    s = np.asarray(sieves_mm, dtype=float)
+    p = np.asarray(passing_pct, dtype=float)
+    row0 = first_row if first_row is not None else 1
+
+    def err(msg: str, i: int, field: str) -> InputError:
+        return InputError(msg, file=source, row=row0 + i, field=field)
+
+    if s.shape != p.shape or s.ndim != 1:
+        raise InputError("sieves and passing must be two lists of the same length", file=source)
+    if s.size < 2:
+        raise InputError("a PSD needs at least two sieves", file=source, field="sieve_mm")
+    for i in range(s.size):
+        if not np.isfinite(s[i]):
+            raise err("sieve size is missing or not a number (NaN)", i, "sieve_mm")
+        if not np.isfinite(p[i]):
+            raise err("passing is missing or not a number (NaN)", i, "passing_pct")
+        if s[i] <= 0:
+            raise err(f"sieve size must be positive, got {s[i]:g} mm", i, "sieve_mm")
+        if p[i] < 0 or p[i] > 100:
+            raise err(f"passing must lie in 0 - 100 %, got {p[i]:g} %", i, "passing_pct")
+        if i > 0 and s[i] == s[i - 1]:
+            raise err(f"duplicate sieve {s[i]:g} mm", i, "sieve_mm")
+        if i > 0 and s[i] < s[i - 1]:
+            raise err(f"sieves are not sorted: {s[i]:g} mm after {s[i - 1]:g} mm", i, "sieve_mm")
+        if i > 0 and p[i] < p[i - 1]:
+            raise err(
+                f"passing decreases with size: {p[i]:g} % at {s[i]:g} mm after "
+                f"{p[i - 1]:g} % at {s[i - 1]:g} mm", i, "passing_pct")
+    return s, p
+
+
+def resample_passing(
+    sieves_mm: ArrayLike, passing_pct: ArrayLike, grid: SizeGrid, *, source: str | None = None,
+) -> NDArray[np.float64]:
+    """Cumulative fraction passing each grid sieve, from a measured curve on any sieves.
+
+    Interpolation is PCHIP in log size (monotone, never overshooting the data).
+    Below the smallest measured sieve the curve is extended as a power law
+    (Gates-Gaudin-Schuhmann) through the two finest points. Above the top measured
+    sieve passing is 100 %; if the top sieve passes less than 100 %, the rest is
+    oversize, kept in the grid's next class up, and an :class:`OversizeWarning` says so.
+
+    >>> g = SizeGrid((1.0, 2.0, 4.0, 8.0))
+    >>> np.round(resample_passing([1, 2, 4], [10, 40, 100], g), 3).tolist()
+    [0.1, 0.4, 1.0, 1.0]
+    """
+    s, p = validate_passing(sieves_mm, passing_pct, source=source)
+    frac = p / 100.0
+    xs = np.log(s)
+    out = np.empty(grid.n_classes)
+    gs = grid.sieves
+    inside = (gs >= s[0]) & (gs <= s[-1])
+    out[inside] = np.clip(PchipInterpolator(xs, frac)(np.log(gs[inside])), 0.0, 1.0)
+    below = gs < s[0]
+    if np.any(below):
+        if frac[0] <= 0:
+            out[below] = 0.0
+        else:
+            j = int(np.argmax(frac > frac[0])) if np.any(frac > frac[0]) else 0
+            slope = (np.log(frac[j]) - np.log(frac[0])) / (xs[j] - xs[0]) if j > 0 else 1.0
+            slope = max(slope, 0.3)
+            out[below] = frac[0] * np.exp(slope * (np.log(gs[below]) - xs[0]))
+    above = gs > s[-1]
+    if frac[-1] < 1.0:
+        where = f"{source}: " if source else ""
+        if np.any(above):
+            warnings.warn(
+                f"{where}top sieve {s[-1]:g} mm passes {p[-1]:g} %: the remaining "
+                f"{100 - p[-1]:.3g} % is oversize, kept in the class up to "
+                f"{gs[above][0]:g} mm", OversizeWarning, stacklevel=2)
+        else:
+            warnings.warn(
+                f"{where}top sieve {s[-1]:g} mm passes {p[-1]:g} % and the grid has no class "
+                f"above it: the remaining {100 - p[-1]:.3g} % is put in the top class",
+                OversizeWarning, stacklevel=2)
+            out[-1] = 1.0
+    out[above] = 1.0
+    return np.maximum.accumulate(np.clip(out, 0.0, 1.0))
+
+
+def pxx_mm(sieves_mm: ArrayLike, passing: ArrayLike, xx_pct: float) -> NDArray[np.float64]:
+    """Size (mm) at which ``xx_pct`` % passes: log-linear between bracketing sieves.
+
+    ``passing`` is the cumulative fraction (0 - 1) at increasing ``sieves_mm``, on its
+    last axis, so batches work. Below the smallest sieve the curve is taken as linear
+    from (0 mm, 0) to the smallest sieve. A value not reached by the top sieve is NaN.
+
+    >>> float(pxx_mm([1, 2, 4], [0.2, 0.5, 1.0], 50))
+    2.0
+    >>> round(float(pxx_mm([1, 2, 4], [0.2, 0.5, 1.0], 75)), 4)
+    2.8284
+    """
+    s = np.asarray(sieves_mm, dtype=float)
+    P = np.asarray(passing, dtype=float)
+    target = xx_pct / 100.0
+    flat = P.reshape(-1, P.shape[-1])
+    # first sieve index where passing >= target
+    reached = flat >= target - 1e-12
+    k = np.argmax(reached, axis=1)
+    ok = reached.any(axis=1)
+    rows = np.arange(flat.shape[0])
+    p_hi = flat[rows, k]
+    p_lo = np.where(k > 0, flat[rows, np.maximum(k - 1, 0)], 0.0)
+    s_hi = s[k]
+    s_lo = np.where(k > 0, s[np.maximum(k - 1, 0)], 0.0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = np.where(p_hi > p_lo, (target - p_lo) / (p_hi - p_lo), 1.0)
+        t = np.clip(t, 0.0, 1.0)
+        log_interp = np.exp(np.log(np.where(s_lo > 0, s_lo, 1.0)) * (1 - t) + np.log(s_hi) * t)
+    res = np.where(k > 0, log_interp, s_hi * t)
+    res = np.where(ok, res, np.nan)
+    return res.reshape(P.shape[:-1]) if P.ndim > 1 else res.reshape(())
+
+
+def fraction_below(sieves_mm: ArrayLike, passing: ArrayLike, size_mm: float) -> NDArray[np.float64]:
+    """Cumulative fraction below ``size_mm``: log-linear between sieves (inverse of Pxx).
+
+    >>> round(float(fraction_below([1, 2, 4], [0.2, 0.5, 1.0], 2.8284271)), 4)
+    0.75
+    """
+    s = np.asarray(sieves_mm, dtype=float)
+    P = np.asarray(passing, dtype=float)
+    if size_mm >= s[-1]:
+        return P[..., -1].copy()
+    if size_mm <= s[0]:
+        return P[..., 0] * max(size_mm, 0.0) / s[0]
+    k = int(np.searchsorted(s, size_mm, side="right"))
+    t = (np.log(size_mm) - np.log(s[k - 1])) / (np.log(s[k]) - np.log(s[k - 1]))
+    return P[..., k - 1] * (1 - t) + P[..., k] * t

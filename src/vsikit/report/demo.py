@@ -1,0 +1,41 @@
+"""The ``make demo`` job: run the bundled examples and write one HTML report."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+
+from vsikit.report.demo_vsi import add_vsi_section
+from vsikit.report.html import Report
+
+#: Section builders, in report order: each takes (report, examples_dir, log).
+SECTIONS: list[Callable[[Report, Path, Callable[[str], None]], None]] = [
+    add_vsi_section,
+]
+
+
+def examples_dir() -> Path:
+    """The repository's ``examples/`` folder (the demo runs from a source checkout)."""
+    here = Path(__file__).resolve()
+    for parent in here.parents:
+        cand = parent / "examples"
+        if (cand / "feeds").is_dir():
+            return cand
+    cand = Path.cwd() / "examples"
+    if cand.is_dir():
+        return cand
+    raise FileNotFoundError("examples/ folder not found; run the demo from a vsikit checkout")
+
+
+def build_demo_report(out_dir: str | Path, log: Callable[[str], None] = print) -> Path:
+    """Run every demo section and write ``out_dir/report.html``; return its path."""
+    rep = Report("vsikit demo report",
+                 intro="Predictions, calibrations and plant simulations on vsikit's bundled "
+                       "example data. Example feeds and sites are synthetic or made up for "
+                       "illustration, as each section says; they are not measurements.")
+    ex = examples_dir()
+    for build in SECTIONS:
+        build(rep, ex, log)
+    path = rep.write(out_dir)
+    log(f"wrote {path}")
+    return path

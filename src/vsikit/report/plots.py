@@ -1,0 +1,75 @@
+"""PSD plots on log-size axes (matplotlib, headless Agg backend)."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib.figure import Figure  # noqa: E402
+
+from vsikit.psd.distribution import PSD  # noqa: E402
+
+
+def cumulative_psd_figure(psds: Mapping[str, PSD], title: str = "Cumulative PSD",
+                          styles: Mapping[str, str] | None = None) -> Figure:
+    """Cumulative % passing against size (mm, log axis), one line per PSD."""
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    for label, psd in psds.items():
+        style = (styles or {}).get(label, "-")
+        ax.semilogx(psd.grid.sieves, psd.passing_pct, style, marker=".", label=label)
+    ax.set_xlabel("sieve size (mm)")
+    ax.set_ylabel("cumulative passing (%)")
+    ax.set_ylim(0, 100)
+    ax.grid(True, which="both", alpha=0.3)
+    ax.set_title(title)
+    ax.legend(fontsize=8)
+    return fig
+
+
+def frequency_psd_figure(psds: Mapping[str, PSD], title: str = "Frequency PSD") -> Figure:
+    """Mass % per size class, as density per log size, on a log-size axis."""
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    for label, psd in psds.items():
+        g = psd.grid
+        lo = g.lower_mm.copy()
+        lo[-1] = g.sieves[0] / 2.0
+        width = np.log10(g.upper_mm / lo)
+        dens = 100.0 * psd.fractions / width
+        ax.step(np.append(g.upper_mm[::-1], g.upper_mm[0]),
+                np.append(dens[::-1], dens[0]), where="pre", label=label)
+    ax.set_xscale("log")
+    ax.set_xlabel("particle size (mm)")
+    ax.set_ylabel("mass % per decade of size")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.set_title(title)
+    ax.legend(fontsize=8)
+    return fig
+
+
+def lines_figure(x: Sequence[float], series: Mapping[str, Sequence[float]], xlabel: str,
+                 ylabel: str, title: str = "") -> Figure:
+    """Simple line plot of several series against one x (e.g. P80 against tip speed)."""
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    for label, ys in series.items():
+        ax.plot(x, ys, marker="o", label=label)
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.grid(True, alpha=0.3)
+    ax.set_title(title)
+    ax.legend(fontsize=8)
+    return fig
+
+
+def save_psd_plot(psds: Mapping[str, PSD], path: str | Path) -> Path:
+    """Save a cumulative PSD plot (log size) as PNG."""
+    p = Path(path)
+    p.parent.mkdir(parents=True, exist_ok=True)
+    fig = cumulative_psd_figure(psds)
+    fig.savefig(p, dpi=110, bbox_inches="tight")
+    plt.close(fig)
+    return p

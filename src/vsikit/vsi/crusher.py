@@ -1,0 +1,168 @@
+"""The VSI crusher unit: feed PSD (with mass flow) in, product PSD out (MODEL.md §2 - 3)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+from functools import lru_cache
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from vsikit.breakage.appearance import Appearance
+from vsikit.breakage.matrix import breakage_matrix
+from vsikit.breakage.params import RockParameters
+from vsikit.breakage.selection import expected_selection
+from vsikit.errors import InputError, check_positive
+from vsikit.psd.distribution import PSD
+from vsikit.psd.grid import SizeGrid
+from vsikit.vsi.energy import AnalyticEnergy, EnergySource
+
+#: Default drive efficiency (motor, belts, bearings): electrical power in = rotor work / 0.9.
+DEFAULT_DRIVE_EFFICIENCY = 0.9
+#: Default no-load (idle) power in kW: an assumption for a mid-size VSI; use the data sheet.
+DEFAULT_NO_LOAD_POWER_KW = 15.0
+
+
+@lru_cache(maxsize=64)
+def _cached_b(grid: SizeGrid, appearance: Appearance) -> NDArray[np.float64]:
+    return breakage_matrix(grid, appearance)
+
+
+@dataclass(frozen=True)
+class VSICrusher:
+    """A vertical shaft impact crusher as a selection-breakage unit.
+
+    Parameters
+    ----------
+    rotor_radius_m:
+        Rotor radius (m).
+    tip_speed_m_s:
+        Rotor tip speed (m/s).
+    rock:
+        The rock's breakage parameters (f_mat, E0_min, alpha, beta).
+    energy_source:
+        Where impact energies come from (analytic exit energy by default).
+    appearance:
+        Progeny model; ``None`` uses the cubic of ``rock.beta`` (thesis Eq. 2).
+    impacts:
+        Number of successive impacts ``k`` (1 by default: the thesis finds one large
+        collision per particle).
+    later_impact_energy_ratio:
+        Energy of each later impact relative to the one before (0 - 1).
+    drive_efficiency:
+        Rotor work / electrical power (0 - 1].
+    no_load_power_kw:
+        Power drawn when running empty (kW).
+    max_motor_power_kw:
+        Installed motor power (kW), for limit checks; ``None`` = not set.
+
+    Examples
+    --------
+    >>> from vsikit.psd import RosinRammler
+    >>> rock = RockParameters(f_mat=1.36, e0_min=15.45, alpha=0.85)
+    >>> vsi = VSICrusher(rotor_radius_m=0.255, tip_speed_m_s=70.0, rock=rock)
+    >>> feed = RosinRammler(8.0, 1.5).to_psd(mass_flow_tph=100.0)
+    >>> prod = vsi.product(feed)
+    >>> prod.mass_flow_tph, prod.p80_mm < feed.p80_mm
+    (100.0, True)
+    >>> round(vsi.specific_energy_kwh_t(100.0), 3)
+    1.662
+    """
+
+    rotor_radius_m: float
+    tip_speed_m_s: float
+    rock: RockParameters
+    energy_source: EnergySource = field(default_factory=AnalyticEnergy)
+    appearance: Appearance | None = None
+    impacts: int = 1
+    later_impact_energy_ratio: float = 0.5
+    drive_efficiency: float = DEFAULT_DRIVE_EFFICIENCY
+    no_load_power_kw: float = DEFAULT_NO_LOAD_POWER_KW
+    max_motor_power_kw: float | None = None
+    name: str = "vsi"
+
+    def __post_init__(self) -> None:
+        check_positive(self.rotor_radius_m, "rotor_radius_m")
+        check_positive(self.tip_speed_m_s, "tip_speed_m_s", allow_zero=True)
+        if int(self.impacts) != self.impacts or self.impacts < 1:
+            raise InputError(f"must be a whole number >= 1, got {self.impacts}", field="impacts")
+        if not 0.0 <= self.later_impact_energy_ratio <= 1.0:
+            raise InputError("must lie in 0 - 1", field="later_impact_energy_ratio")
+        if not 0.0 < self.drive_efficiency <= 1.0:
+            raise InputError("must lie in (0, 1]", field="drive_efficiency")
+        check_positive(self.no_load_power_kw, "no_load_power_kw", allow_zero=True)
+
+    def with_tip_speed(self, tip_speed_m_s: float) -> VSICrusher:
+        """The same machine at another tip speed."""
+        return replace(self, tip_speed_m_s=float(tip_speed_m_s))
+
+    @property
+    def appearance_model(self) -> Appearance:
+        """The progeny model in use."""
+        return self.appearance if self.appearance is not None else self.rock.appearance
+
+    def breakage_matrix(self, grid: SizeGrid) -> NDArray[np.float64]:
+        """The breakage matrix ``b`` on ``grid`` (cached per grid and appearance)."""
+        return _cached_b(grid, self.appearance_model)
+
+    def selections(self, grid: SizeGrid, tip_speeds_m_s: ArrayLike) -> list[NDArray[np.float64]]:
+        """Selection vectors ``S`` for each impact, each shaped ``(m, n)``."""
+        v = np.atleast_1d(np.asarray(tip_speeds_m_s, dtype=float))
+        if np.any(v < 0) or not np.all(np.isfinite(v)):
+            raise InputError("tip speeds must be finite and >= 0 m/s", field="tip_speed_m_s")
+        energies, weights = self.energy_source.class_energies(grid, v, self.rotor_radius_m)
+        x = grid.representative_m
+        r = self.rock
+        out = []
+        for k in range(self.impacts):
+            scale = self.later_impact_energy_ratio**k
+            out.append(expected_selection(x, energies * scale, weights, r.f_mat, r.e0_min,
+                                          r.alpha))
+        return out
+
+    def product_fractions(self, grid: SizeGrid, feed_fractions: ArrayLike,
+                          tip_speeds_m_s: ArrayLike) -> NDArray[np.float64]:
+        """Product class fractions for a batch of tip speeds, shape ``(m, n)`` (vectorised)."""
+        b = self.breakage_matrix(grid)
+        p = np.broadcast_to(np.asarray(feed_fractions, dtype=float),
+                            (np.atleast_1d(tip_speeds_m_s).size, grid.n_classes))
+        for s in self.selections(grid, tip_speeds_m_s):
+            broken = s * p
+            p = broken @ b.T + (p - broken)
+        return p
+
+    def product(self, feed: PSD) -> PSD:
+        """Product PSD of ``feed`` at this machine's tip speed; the mass flow is kept."""
+        frac = self.product_fractions(feed.grid, feed.fractions, [self.tip_speed_m_s])[0]
+        frac = np.clip(frac, 0.0, None)
+        frac /= frac.sum()
+        return PSD(feed.grid, frac, feed.mass_flow_tph, name=f"{self.name} product")
+
+    # ------------------------------------------------------------------ power
+    def specific_rotor_work_j_kg(self) -> float:
+        """Work the rotor does on each kg of rock (J/kg), from the exit kinematics."""
+        src = self.energy_source
+        kin = getattr(src, "kinematics", None)
+        if kin is None:
+            from vsikit.vsi.kinematics import ExitKinematics
+
+            kin = ExitKinematics()
+        return float(kin.specific_rotor_work_j_kg(self.tip_speed_m_s))
+
+    def power_kw(self, feed_rate_tph: float) -> float:
+        """Electrical power (kW): rotor work x throughput / drive efficiency + no-load power."""
+        q = check_positive(feed_rate_tph, "feed_rate_tph", allow_zero=True)
+        kg_s = q * 1000.0 / 3600.0
+        return kg_s * self.specific_rotor_work_j_kg() / 1000.0 / self.drive_efficiency + \
+            self.no_load_power_kw
+
+    def specific_energy_kwh_t(self, feed_rate_tph: float) -> float:
+        """Electrical energy per tonne of feed (kWh/t) at ``feed_rate_tph``."""
+        q = check_positive(feed_rate_tph, "feed_rate_tph")
+        return self.power_kw(q) / q
+
+    def describe(self) -> dict[str, object]:
+        """Settings as plain values for JSON and reports."""
+        return {"rotor_radius_m": self.rotor_radius_m, "tip_speed_m_s": self.tip_speed_m_s,
+                "impacts": self.impacts, "rock": self.rock.as_dict(),
+                "energy_source": self.energy_source.describe()}

@@ -1,0 +1,39 @@
+"""Plain-value summaries of a VSI prediction, shared by the CLI, JSON and reports."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from vsikit.psd.distribution import PSD
+from vsikit.vsi.crusher import VSICrusher
+from vsikit.vsi.kinematics import rpm_from_tip_speed
+
+
+def prediction_summary(feed: PSD, product: PSD, vsi: VSICrusher) -> dict[str, Any]:
+    """Sieves, feed and product passing, P20/P50/P80, filler and (with a flow) power.
+
+    >>> from vsikit.breakage import RockParameters
+    >>> from vsikit.psd import RosinRammler
+    >>> vsi = VSICrusher(0.255, 60.0, RockParameters(1.0, 20.0, 0.9))
+    >>> feed = RosinRammler(8.0, 1.5).to_psd(mass_flow_tph=50.0)
+    >>> s = prediction_summary(feed, vsi.product(feed), vsi)
+    >>> sorted(k for k in s if k.endswith("_mm"))
+    ['P20_mm', 'P50_mm', 'P80_mm', 'feed_P20_mm', 'feed_P50_mm', 'feed_P80_mm']
+    """
+    out: dict[str, Any] = {
+        "tip_speed_m_s": vsi.tip_speed_m_s,
+        "rotor_radius_m": vsi.rotor_radius_m,
+        "rpm": float(rpm_from_tip_speed(vsi.rotor_radius_m, vsi.tip_speed_m_s)),
+        "sieves_mm": feed.grid.sieves.tolist(),
+        "passing_pct": product.passing_pct.tolist(),
+        "feed_passing_pct": feed.passing_pct.tolist(),
+    }
+    out.update(product.summary())
+    out.update({f"feed_{k}": v for k, v in feed.summary().items()})
+    if feed.mass_flow_tph is not None and feed.mass_flow_tph > 0:
+        out["feed_rate_tph"] = feed.mass_flow_tph
+        out["power_kW"] = vsi.power_kw(feed.mass_flow_tph)
+        out["specific_energy_kWh_t"] = vsi.specific_energy_kwh_t(feed.mass_flow_tph)
+    out["energy_source"] = vsi.energy_source.describe()
+    out["rock"] = vsi.rock.as_dict()
+    return out
