@@ -125,7 +125,7 @@ def predict(
                        if v is None]
             raise InputError(f"missing rock parameters: {', '.join(missing)}",
                              field=missing[0].lstrip("-"))
-        rock = RockParameters(fmat, e0min, alpha, tuple(beta))
+        rock = RockParameters(fmat, e0min, alpha, beta)
         source = build_energy_source(impact_energy, friction, bed_angle)
         vsi = VSICrusher(rotor_radius_m, tip_speed, rock, energy_source=source, impacts=impacts)
         feed_psd = read_psd(feed)

@@ -128,7 +128,7 @@ class SizeGrid:
         [0.5, 0.3, 0.2]
         """
         p = np.asarray(passing, dtype=float)
-        zero = np.zeros(p.shape[:-1] + (1,))
+        zero = np.zeros((*p.shape[:-1], 1))
         return np.diff(np.concatenate([zero, p], axis=-1), axis=-1)[..., ::-1]
 
     def class_index(self, size_mm: float) -> int:

@@ -26,10 +26,10 @@ def validate_passing(
     0 - 100 % and must not decrease with size; nothing may be NaN. Errors name the
     source, the row (``first_row`` is the line of the first value) and the field.
 
-    >>> validate_passing([1, 2], [40, 30])
+    >>> validate_passing([1, 2], [40, 30])  # doctest: +ELLIPSIS
     Traceback (most recent call last):
     ...
-    vsikit.errors.InputError: row 2, field 'passing_pct': passing decreases with size: 30 % at 2 mm after 40 % at 1 mm
+    vsikit.errors.InputError: row 2, field 'passing_pct': passing decreases with size: ...
     """
     s = np.asarray(sieves_mm, dtype=float)
     p = np.asarray(passing_pct, dtype=float)

@@ -4,15 +4,16 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from pathlib import Path
+from typing import Any
 
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.figure import Figure  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.figure import Figure
 
-from vsikit.psd.distribution import PSD  # noqa: E402
+from vsikit.psd.distribution import PSD
 
 
 def cumulative_psd_figure(psds: Mapping[str, PSD], title: str = "Cumulative PSD",
@@ -51,7 +52,7 @@ def frequency_psd_figure(psds: Mapping[str, PSD], title: str = "Frequency PSD") 
     return fig
 
 
-def lines_figure(x: Sequence[float], series: Mapping[str, Sequence[float]], xlabel: str,
+def lines_figure(x: Sequence[float], series: Mapping[str, Any], xlabel: str,
                  ylabel: str, title: str = "") -> Figure:
     """Simple line plot of several series against one x (e.g. P80 against tip speed)."""
     fig, ax = plt.subplots(figsize=(7, 4.5))

@@ -6,7 +6,15 @@ from vsikit.vsi.kinematics import ExitKinematics, ExitVelocity, rpm_from_tip_spe
 from vsikit.vsi.summary import prediction_summary
 
 __all__ = [
-    "DEFAULT_DRIVE_EFFICIENCY", "DEFAULT_NO_LOAD_POWER_KW", "AnalyticEnergy", "EnergySource",
-    "ExitKinematics", "ExitVelocity", "FixedEnergy", "VSICrusher", "rpm_from_tip_speed",
-    "prediction_summary", "tip_speed_m_s",
+    "DEFAULT_DRIVE_EFFICIENCY",
+    "DEFAULT_NO_LOAD_POWER_KW",
+    "AnalyticEnergy",
+    "EnergySource",
+    "ExitKinematics",
+    "ExitVelocity",
+    "FixedEnergy",
+    "VSICrusher",
+    "prediction_summary",
+    "rpm_from_tip_speed",
+    "tip_speed_m_s",
 ]

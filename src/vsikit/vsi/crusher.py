@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
 from functools import lru_cache
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -24,7 +25,7 @@ DEFAULT_NO_LOAD_POWER_KW = 15.0
 
 
 @lru_cache(maxsize=64)
-def _cached_b(grid: SizeGrid, appearance: Appearance) -> NDArray[np.float64]:
+def _cached_b(grid: SizeGrid, appearance: Any) -> NDArray[np.float64]:
     return breakage_matrix(grid, appearance)
 
 
@@ -103,7 +104,8 @@ class VSICrusher:
 
     def breakage_matrix(self, grid: SizeGrid) -> NDArray[np.float64]:
         """The breakage matrix ``b`` on ``grid`` (cached per grid and appearance)."""
-        return _cached_b(grid, self.appearance_model)
+        appearance: Any = self.appearance_model
+        return _cached_b(grid, appearance)
 
     def selections(self, grid: SizeGrid, tip_speeds_m_s: ArrayLike) -> list[NDArray[np.float64]]:
         """Selection vectors ``S`` for each impact, each shaped ``(m, n)``."""

@@ -71,8 +71,9 @@ class AnalyticEnergy:
     def describe(self) -> str:
         """One line for reports."""
         k = self.kinematics
-        return (f"analytic exit energy (friction {k.friction:g}, bed angle {k.bed_angle_deg:g} deg, "
-                f"r0/R {k.start_radius_ratio:g}, impact efficiency {self.impact_efficiency:g})")
+        return (f"analytic exit energy (friction {k.friction:g}, "
+                f"bed angle {k.bed_angle_deg:g} deg, r0/R {k.start_radius_ratio:g}, "
+                f"impact efficiency {self.impact_efficiency:g})")
 
 
 @dataclass(frozen=True)

@@ -18,7 +18,7 @@ def prediction_summary(feed: PSD, product: PSD, vsi: VSICrusher) -> dict[str, An
     >>> feed = RosinRammler(8.0, 1.5).to_psd(mass_flow_tph=50.0)
     >>> s = prediction_summary(feed, vsi.product(feed), vsi)
     >>> sorted(k for k in s if k.endswith("_mm"))
-    ['P20_mm', 'P50_mm', 'P80_mm', 'feed_P20_mm', 'feed_P50_mm', 'feed_P80_mm']
+    ['P20_mm', 'P50_mm', 'P80_mm', 'feed_P20_mm', 'feed_P50_mm', 'feed_P80_mm', 'sieves_mm']
     """
     out: dict[str, Any] = {
         "tip_speed_m_s": vsi.tip_speed_m_s,
