@@ -6,11 +6,8 @@ STAMP  := $(VENV)/.installed
 
 .PHONY: demo test lint bench setup engine clean
 
-$(STAMP): pyproject.toml
-	$(PYTHON) -m venv $(VENV) || { apt-get update && apt-get install -y python3-venv && $(PYTHON) -m venv $(VENV); }
-	$(PY) -m pip install --upgrade pip
-	$(PY) -m pip install -e '.[dev]'
-	touch $(STAMP)
+$(STAMP): pyproject.toml scripts/bootstrap.sh
+	PYTHON=$(PYTHON) VENV=$(VENV) bash scripts/bootstrap.sh
 
 setup: $(STAMP)
 
