@@ -17,11 +17,11 @@ import time
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
-import numpy as np  # noqa: E402
+import numpy as np
 
-from vsikit.breakage import RockParameters  # noqa: E402
-from vsikit.psd import RosinRammler, SizeGrid  # noqa: E402
-from vsikit.vsi import VSICrusher  # noqa: E402
+from vsikit.breakage import RockParameters
+from vsikit.psd import RosinRammler, SizeGrid
+from vsikit.vsi import VSICrusher
 
 N_SPEEDS = 10_000
 N_LOOP = 300  # the Python loop is slow: time it on fewer speeds and scale per PSD
