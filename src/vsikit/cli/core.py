@@ -44,6 +44,15 @@ Examples:
 
   vsikit predict --feed feed.csv --rotor-radius-m 0.255 --tip-speed-m-s 60
   --fmat 1.0 --e0min 20 --alpha 0.9 --beta 0 1.5 -0.9 0.4 --plot product.png --json
+
+  vsikit predict --feed feed.csv --rotor-radius-m 0.255 --tip-speed-m-s 70
+  --material "Granite, Källered (16 mm)"
+
+  vsikit predict --feed feed.csv --rotor-radius-m 0.255 --tip-speed-m-s 70
+  --rock-type granite --json
+
+--material takes one rock of the material database; --rock-type predicts
+with every rock of that type and prints the central curve and min-max band.
 """
 
 
@@ -117,15 +126,45 @@ def predict(
                                              help="Bed angle (degrees).")] = 0.0,
     plot: Annotated[Path | None, typer.Option("--plot", help="Write a PNG of the PSDs.")] = None,
     as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
+    material: Annotated[str | None, typer.Option(
+        "--material", help="Rock parameters from the material database (name or id).")] = None,
+    rock_type: Annotated[str | None, typer.Option(
+        "--rock-type", help="Predict with every database rock of this type (band).")] = None,
+    top_size: Annotated[float | None, typer.Option(
+        "--top-size-mm", help="With --rock-type: only rocks of a top size near this.")] = None,
+    db: Annotated[str | None, typer.Option(
+        "--db", help="Material database URL or SQLite file (default: $VSIKIT_DB).")] = None,
 ) -> None:
     """Predict a VSI product PSD."""
     with user_errors():
-        if fmat is None or e0min is None or alpha is None:
-            missing = [n for n, v in (("--fmat", fmat), ("--e0min", e0min), ("--alpha", alpha))
-                       if v is None]
-            raise InputError(f"missing rock parameters: {', '.join(missing)}",
-                             field=missing[0].lstrip("-"))
-        rock = RockParameters(fmat, e0min, alpha, beta)
+        if top_size is not None and rock_type is None:
+            raise InputError("--top-size-mm needs --rock-type", field="top_size_mm")
+        if rock_type is not None:
+            from vsikit.cli import materials as cm
+
+            if material is not None or fmat is not None or e0min is not None or alpha is not None:
+                raise InputError("--rock-type takes the rocks from the database; drop "
+                                 "--material/--fmat/--e0min/--alpha", field="rock_type")
+            source = build_energy_source(impact_energy, friction, bed_angle)
+            band = cm.band_prediction(read_psd(feed).with_mass_flow(feed_rate), rock_type,
+                                      top_size, db, rotor_radius_m, tip_speed, source, impacts)
+            band_out = cm.band_summary(band, rock_type, plot)
+            if as_json:
+                emit_json(band_out)
+            else:
+                typer.echo(cm.format_band(band_out))
+            return
+        if material is not None:
+            from vsikit.cli.materials import material_parameters
+
+            rock = material_parameters(material, db, (fmat, e0min, alpha))
+        else:
+            if fmat is None or e0min is None or alpha is None:
+                missing = [n for n, v in (("--fmat", fmat), ("--e0min", e0min),
+                                          ("--alpha", alpha)) if v is None]
+                raise InputError(f"missing rock parameters (or --material/--rock-type): "
+                                 f"{', '.join(missing)}", field=missing[0].lstrip("-"))
+            rock = RockParameters(fmat, e0min, alpha, beta)
         source = build_energy_source(impact_energy, friction, bed_angle)
         vsi = VSICrusher(rotor_radius_m, tip_speed, rock, energy_source=source, impacts=impacts)
         feed_psd = read_psd(feed)

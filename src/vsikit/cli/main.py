@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import typer
 
-from vsikit.cli import core
+from vsikit.cli import calibrate, core, dem, materials, optimize, plant
 
 app = typer.Typer(
     name="vsikit",
@@ -15,6 +15,11 @@ app = typer.Typer(
 )
 
 core.register(app)
+app.add_typer(dem.app, name="dem")
+app.add_typer(plant.app, name="plant")
+calibrate.register(app)
+optimize.register(app)
+app.add_typer(materials.app, name="materials")
 
 
 def main() -> None:

@@ -5,12 +5,22 @@ from __future__ import annotations
 from collections.abc import Callable
 from pathlib import Path
 
+from vsikit.report.demo_calibration import add_calibration_section
+from vsikit.report.demo_dem import add_dem_section
+from vsikit.report.demo_materials import add_materials_section
+from vsikit.report.demo_optimize import add_optimize_section
+from vsikit.report.demo_plant import add_plant_section
 from vsikit.report.demo_vsi import add_vsi_section
 from vsikit.report.html import Report
 
 #: Section builders, in report order: each takes (report, examples_dir, log).
 SECTIONS: list[Callable[[Report, Path, Callable[[str], None]], None]] = [
     add_vsi_section,
+    add_dem_section,
+    add_calibration_section,
+    add_materials_section,
+    add_plant_section,
+    add_optimize_section,
 ]
 
 

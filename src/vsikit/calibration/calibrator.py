@@ -1,0 +1,392 @@
+"""The Calibrator: fit rock breakage parameters to belt cuts (thesis Eq. 3, §5.4).
+
+Scikit-learn style: settings in the constructor, ``fit(cuts)`` returns the calibrator
+with ``params_`` (:class:`~vsikit.breakage.RockParameters`), ``stderr_`` (standard
+errors from the Jacobian) and ``result_`` (:class:`CalibrationResult`).
+
+The search is bounded least squares (``scipy.optimize.least_squares``, trust-region
+reflective) in the transformed space of :mod:`vsikit.calibration.parameters`, started
+from the best few points of a Latin hypercube drawn with ``seed`` plus the documented
+default start; ``optimizer="de"`` runs differential evolution first and polishes with
+least squares. Both are deterministic for a given seed.
+
+Examples
+--------
+>>> from vsikit.psd import RosinRammler
+>>> from vsikit.calibration.synthetic import synthetic_cuts
+>>> true = RockParameters(f_mat=0.4, e0_min=17.0, alpha=0.88)
+>>> feed = RosinRammler(6.0, 1.2).to_psd()
+>>> cuts = synthetic_cuts(true, feed, [60.0, 80.0], noise_pct=0.0, seed=1)
+>>> cal = Calibrator(seed=0, vary=["f_mat", "e0_min", "alpha"]).fit(cuts)
+>>> cal.result_.rms_total_pct < 0.05
+True
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.optimize import OptimizeResult, differential_evolution, least_squares
+from scipy.stats import qmc
+
+from vsikit.breakage.appearance import Appearance, CubicAppearance
+from vsikit.breakage.params import RockParameters
+from vsikit.calibration.parameters import (
+    DEFAULT_VARY_CUBIC,
+    DEFAULT_VARY_T10,
+    ParameterSpace,
+)
+from vsikit.calibration.problem import CalibrationProblem, rock_and_appearance
+from vsikit.calibration.site import BeltCut
+from vsikit.errors import InputError
+from vsikit.psd.distribution import PSD
+from vsikit.vsi.crusher import VSICrusher
+from vsikit.vsi.energy import AnalyticEnergy, EnergySource
+
+#: A parameter whose standard error exceeds this share of its value is "poorly identified".
+POOR_RELATIVE_STDERR = 0.5
+
+
+@dataclass(frozen=True)
+class CalibrationResult:
+    """What a fit found and how well the data pinned it down.
+
+    Attributes
+    ----------
+    objective:
+        Thesis Eq. 3: sum of squared residuals (%-points squared).
+    residuals:
+        Residuals (simulated - measured % passing) per cut label, at the grid sieves
+        (increasing), NaN where the sieve is above the cut's top size.
+    rms_pct:
+        RMS residual per cut label (%-points).
+    rms_total_pct:
+        RMS over every residual of the fit (%-points).
+    messages:
+        Plain-language notes on identifiability: held parameters, poorly identified
+        parameters, parameters at a bound, strong correlations.
+    """
+
+    objective: float
+    residuals: dict[str, NDArray[np.float64]]
+    rms_pct: dict[str, float]
+    rms_total_pct: float
+    messages: tuple[str, ...]
+    varied: tuple[str, ...]
+    held: dict[str, float]
+    values: dict[str, float]
+    correlation: NDArray[np.float64]
+    train_tip_speeds_m_s: tuple[float, ...]
+    n_residuals: int
+    n_starts: int
+    n_evaluations: int
+    elapsed_s: float
+    success: bool
+    optimizer: str
+    sieves_mm: NDArray[np.float64] = field(repr=False)
+
+    def as_dict(self) -> dict[str, Any]:
+        """Plain values for JSON."""
+        return {"objective": self.objective, "rms_pct": self.rms_pct,
+                "rms_total_pct": self.rms_total_pct, "messages": list(self.messages),
+                "varied": list(self.varied), "held": self.held,
+                "train_tip_speeds_m_s": list(self.train_tip_speeds_m_s),
+                "n_residuals": self.n_residuals, "n_starts": self.n_starts,
+                "n_evaluations": self.n_evaluations, "elapsed_s": self.elapsed_s,
+                "success": self.success, "optimizer": self.optimizer,
+                "sieves_mm": self.sieves_mm, "residuals": self.residuals,
+                "correlation": {"names": list(self.varied), "matrix": self.correlation}}
+
+
+def _unique_labels(cuts: Sequence[BeltCut]) -> list[str]:
+    out: list[str] = []
+    for c in cuts:
+        lab, k = c.label, 2
+        while lab in out:
+            lab, k = f"{c.label} ({k})", k + 1
+        out.append(lab)
+    return out
+
+
+class Calibrator:
+    """Fit f_mat, E0_min, alpha and the appearance to belt cuts.
+
+    Parameters
+    ----------
+    vary:
+        Parameters to fit; default f_mat, e0_min, alpha, beta2, beta3 (cubic) or
+        f_mat, e0_min, alpha, t10, t10_shape (t10). The rest are held at ``start``.
+    bounds:
+        Natural-unit bounds per parameter (defaults in ``DEFAULT_BOUNDS``).
+    start:
+        Start and held values (RockParameters or a dict); default Table 3 medians.
+    energy_source:
+        Impact-energy source (default: analytic frictionless exit energy).
+    appearance:
+        ``"cubic"`` (thesis Eq. 2) or ``"t10"``.
+    optimizer:
+        ``"multistart"`` (Latin hypercube + least squares) or ``"de"`` (differential
+        evolution, then a least-squares polish).
+    n_starts, n_candidates:
+        Local fits run from the best ``n_starts`` of ``n_candidates`` hypercube points.
+    seed:
+        Random seed; the same seed gives the same fit.
+    impacts:
+        Number of impacts ``k`` of the model.
+    no_breakage_tol_pct:
+        A cut whose product passing differs from its feed's by less than this
+        (%-points) at every sieve is taken to show no breakage.
+    beta_sum_one:
+        Tie beta4 to ``1 - beta1 - beta2 - beta3`` (progeny curve reaching 1 at the
+        parent size); default True.
+    """
+
+    def __init__(self, *, vary: Sequence[str] | None = None,
+                 bounds: Mapping[str, tuple[float, float]] | None = None,
+                 start: RockParameters | Mapping[str, float] | None = None,
+                 energy_source: EnergySource | None = None, appearance: str = "cubic",
+                 optimizer: str = "multistart", n_starts: int = 8, n_candidates: int = 128,
+                 seed: int = 0, impacts: int = 1, no_breakage_tol_pct: float = 1.0,
+                 beta_sum_one: bool = True) -> None:
+        if appearance not in ("cubic", "t10"):
+            raise InputError(f"unknown appearance {appearance!r}; use 'cubic' or 't10'",
+                             field="appearance")
+        if optimizer not in ("multistart", "de"):
+            raise InputError(f"unknown optimizer {optimizer!r}; use 'multistart' or 'de'",
+                             field="optimizer")
+        if n_starts < 1 or n_candidates < n_starts:
+            raise InputError("need 1 <= n_starts <= n_candidates", field="n_starts")
+        self.vary = tuple(vary) if vary is not None else (
+            DEFAULT_VARY_CUBIC if appearance == "cubic" else DEFAULT_VARY_T10)
+        self.bounds = dict(bounds or {})
+        self.start = start
+        self.energy_source = energy_source if energy_source is not None else AnalyticEnergy()
+        self.appearance = appearance
+        self.optimizer = optimizer
+        self.n_starts = int(n_starts)
+        self.n_candidates = int(n_candidates)
+        self.seed = int(seed)
+        self.impacts = int(impacts)
+        self.no_breakage_tol_pct = float(no_breakage_tol_pct)
+        self.beta_sum_one = bool(beta_sum_one)
+
+    # ------------------------------------------------------------------ set-up
+    def _start_values(self) -> dict[str, float]:
+        if self.start is None:
+            return {}
+        if isinstance(self.start, RockParameters):
+            s = self.start
+            out = {"f_mat": s.f_mat, "e0_min": s.e0_min, "alpha": s.alpha}
+            out.update({f"beta{i + 1}": b for i, b in enumerate(s.beta)})
+            return out
+        return {k: float(v) for k, v in self.start.items()}
+
+    def problem(self, cuts: Sequence[BeltCut],
+                vary: Sequence[str] | None = None) -> CalibrationProblem:
+        """The objective of these cuts under this calibrator's settings (for benchmarks)."""
+        space = ParameterSpace.build(self.vary if vary is None else vary, self.appearance,
+                                     self.bounds, self._start_values(), self.beta_sum_one)
+        return CalibrationProblem(list(cuts), space, self.appearance, self.energy_source,
+                                  self.impacts)
+
+    def _precheck(self, cuts: Sequence[BeltCut]) -> tuple[list[str], list[str]]:
+        """Messages and parameters to hold because the data cannot identify them."""
+        messages: list[str] = []
+        informative = []
+        for c in cuts:
+            diff = float(np.max(np.abs(c.product.passing_pct - c.feed.passing_pct)))
+            if diff < self.no_breakage_tol_pct:
+                messages.append(
+                    f"cut {c.label}: the product equals its feed within "
+                    f"{self.no_breakage_tol_pct:g} %-points (largest difference {diff:.2g}): "
+                    "no breakage is seen, so this cut only says the threshold lies above "
+                    "its impact energy")
+            else:
+                informative.append(c)
+        if not informative:
+            raise InputError("no cut shows breakage (every product equals its feed): the "
+                             "breakage parameters cannot be calibrated from these data",
+                             field="cuts")
+        speeds = sorted({round(c.tip_speed_m_s, 1) for c in informative})
+        hold: list[str] = []
+        if len(speeds) < 2 and "alpha" in self.vary and "e0_min" in self.vary:
+            hold.append("alpha")
+            a = ParameterSpace.build(["alpha"], self.appearance, self.bounds,
+                                     self._start_values()).fixed["alpha"]
+            messages.append(
+                f"only one tip speed ({speeds[0]:g} m/s) shows breakage: E0_min and alpha "
+                "trade off at a single energy and cannot both be identified; alpha is held "
+                f"at {a:g} (the start value; default: the Table 3 median) and E0_min, f_mat "
+                "and the appearance are fitted. Add a cut at another speed to fit alpha.")
+        return messages, hold
+
+    # ------------------------------------------------------------------ search
+    def _local(self, prob: CalibrationProblem, z0: NDArray[np.float64],
+               max_nfev_per_param: int = 100, tol: float = 1e-8) -> OptimizeResult:
+        lo, hi = prob.space.z_bounds
+        margin = 1e-9 * (hi - lo)
+        z0 = np.clip(z0, lo + margin, hi - margin)
+        return least_squares(prob.residuals, z0, bounds=(lo, hi), method="trf",
+                             diff_step=1e-5, x_scale="jac", ftol=tol, xtol=tol, gtol=tol,
+                             max_nfev=max_nfev_per_param * len(z0))
+
+    def _search(self, prob: CalibrationProblem) -> tuple[NDArray[np.float64], int, bool]:
+        lo, hi = prob.space.z_bounds
+        d = len(prob.space.names)
+        if self.optimizer == "de":
+            de = differential_evolution(prob.objective, list(zip(lo, hi, strict=True)),
+                                        seed=self.seed, polish=False, tol=1e-6, maxiter=150)
+            res = self._local(prob, np.asarray(de.x))
+            return np.asarray(res.x), 1, bool(res.success)
+        sampler = qmc.LatinHypercube(d=d, seed=np.random.default_rng(self.seed))
+        cand = qmc.scale(sampler.random(self.n_candidates), lo, hi)
+        cand = np.vstack([prob.space.start_z()[None, :], cand])
+        scores = np.array([prob.objective(z) for z in cand])
+        order = np.argsort(scores, kind="stable")[: self.n_starts]
+        # short local runs from every start, then the two best are run to convergence
+        short = sorted((self._local(prob, cand[i], 15, 1e-4) for i in order),
+                       key=lambda r: float(r.cost))
+        best: OptimizeResult | None = None
+        for r in short[:2]:
+            res = self._local(prob, np.asarray(r.x), 50, 1e-7)
+            if best is None or res.cost < best.cost - 1e-12:
+                best = res
+        assert best is not None
+        return np.asarray(best.x), len(order), bool(best.success)
+
+    @staticmethod
+    def _jacobian(prob: CalibrationProblem, z: NDArray[np.float64]) -> NDArray[np.float64]:
+        lo, hi = prob.space.z_bounds
+        r0 = prob.residuals(z)
+        jac = np.empty((r0.size, z.size))
+        for k in range(z.size):
+            h = 1e-4 * max(1.0, abs(z[k]))
+            zp, zm = z.copy(), z.copy()
+            zp[k] = min(z[k] + h, hi[k])
+            zm[k] = max(z[k] - h, lo[k])
+            jac[:, k] = (prob.residuals(zp) - prob.residuals(zm)) / (zp[k] - zm[k])
+        return jac
+
+    # ------------------------------------------------------------------ fit
+    def fit(self, cuts: Sequence[BeltCut]) -> Calibrator:
+        """Calibrate on ``cuts`` (two or more speeds for a full fit); returns ``self``."""
+        t0 = time.perf_counter()
+        cuts = list(cuts)
+        if not cuts:
+            raise InputError("no belt cuts to calibrate on", field="cuts")
+        messages, hold = self._precheck(cuts)
+        prob = self.problem(cuts, [n for n in self.vary if n not in hold])
+        if not prob.space.names:
+            raise InputError("nothing to fit: every parameter is held", field="vary")
+        z, n_starts, success = self._search(prob)
+        values = prob.space.values(z)
+        res = prob.residuals(z)
+        n, p = res.size, z.size
+        jac = self._jacobian(prob, z)
+        dof = n - p
+        s2 = float(res @ res) / dof if dof > 0 else float("nan")
+        _u, sv, vt = np.linalg.svd(jac, full_matrices=False)
+        tol = max(jac.shape) * np.finfo(float).eps * 1e3 * (sv[0] if sv.size else 1.0)
+        inv_s2 = np.where(sv > tol, 1.0 / np.where(sv > tol, sv, 1.0) ** 2, np.inf)
+        cov_z = (vt.T * np.where(np.isfinite(inv_s2), inv_s2, 0.0)) @ vt * s2
+        se_z = np.sqrt(np.clip(np.diag(cov_z), 0.0, None))
+        names = prob.space.names
+        for k in np.where(~np.isfinite(inv_s2))[0]:
+            involved = [names[j] for j in np.argsort(-np.abs(vt[k]))[:2] if abs(vt[k, j]) > 0.3]
+            messages.append("the data do not constrain " + " and ".join(involved) +
+                            " (a flat direction of the objective): their standard errors are "
+                            "undefined")
+            for j in range(len(names)):
+                if abs(vt[k, j]) > 0.3:
+                    se_z[j] = np.inf
+        stderr = prob.space.natural_stderr(z, se_z)
+        if prob.space.beta_sum_one:  # beta4 = 1 - beta1 - beta2 - beta3: delta method
+            g = np.array([-1.0 if nm in ("beta1", "beta2", "beta3") else 0.0 for nm in names])
+            if g.any():
+                ok = bool(np.all(np.isfinite(se_z[g != 0])))
+                stderr["beta4"] = float(np.sqrt(max(float(g @ cov_z @ g), 0.0))) if ok \
+                    else float("inf")
+        with np.errstate(invalid="ignore", divide="ignore"):
+            corr = cov_z / np.outer(se_z, se_z)
+        messages += self._diagnose(prob, z, values, stderr, corr, dof)
+        labels = _unique_labels(cuts)
+        resm = prob.residual_matrix(z)
+        resd = {lab: np.where(prob.masks[i], resm[i], np.nan) for i, lab in enumerate(labels)}
+        rms = dict(zip(labels, (float(v) for v in prob.rms_per_cut(z)), strict=True))
+        rock, app = rock_and_appearance(values, self.appearance, name="calibrated")
+        self.params_ = rock
+        self.appearance_: Appearance = app if app is not None else CubicAppearance(rock.beta)
+        all_names = ("f_mat", "e0_min", "alpha", "beta1", "beta2", "beta3", "beta4") + (
+            ("t10", "t10_shape") if self.appearance == "t10" else ())
+        self.stderr_ = {nm: stderr.get(nm, float("nan")) for nm in all_names}
+        held = {nm: values[nm] for nm in all_names if nm not in names}
+        self.result_ = CalibrationResult(
+            objective=float(res @ res), residuals=resd, rms_pct=rms,
+            rms_total_pct=float(np.sqrt(np.mean(res**2))) if n else float("nan"),
+            messages=tuple(messages), varied=names, held=held,
+            values={nm: values[nm] for nm in all_names}, correlation=corr,
+            train_tip_speeds_m_s=tuple(sorted({c.tip_speed_m_s for c in cuts})),
+            n_residuals=n, n_starts=n_starts, n_evaluations=prob.n_evaluations,
+            elapsed_s=time.perf_counter() - t0, success=success, optimizer=self.optimizer,
+            sieves_mm=prob.grid.sieves.copy())
+        return self
+
+    def _diagnose(self, prob: CalibrationProblem, z: NDArray[np.float64],
+                  values: dict[str, float], stderr: dict[str, float],
+                  corr: NDArray[np.float64], dof: int) -> list[str]:
+        out = []
+        names = prob.space.names
+        lo, hi = prob.space.z_bounds
+        if dof <= 0:
+            out.append(f"{prob.n_residuals} residuals for {len(names)} parameters: no degrees "
+                       "of freedom left, standard errors are undefined")
+        for k, nm in enumerate(names):
+            span = hi[k] - lo[k]
+            if min(z[k] - lo[k], hi[k] - z[k]) < 1e-4 * span:
+                side = "lower" if z[k] - lo[k] < hi[k] - z[k] else "upper"
+                out.append(f"{nm} = {values[nm]:.4g} sits at its {side} bound "
+                           f"{prob.space.bounds[k][0 if side == 'lower' else 1]:g}: the data "
+                           "push it further; its standard error is not meaningful")
+            se, v = stderr[nm], values[nm]
+            if np.isfinite(se) and abs(v) > 0 and se > POOR_RELATIVE_STDERR * abs(v):
+                out.append(f"{nm} is poorly identified: {v:.4g} +/- {se:.3g} "
+                           f"({100 * se / abs(v):.0f} % of its value)")
+        for i in range(len(names)):
+            for j in range(i + 1, len(names)):
+                if np.isfinite(corr[i, j]) and abs(corr[i, j]) > 0.98:
+                    out.append(f"{names[i]} and {names[j]} are strongly correlated "
+                               f"({corr[i, j]:+.3f}): the data fix a combination of the two "
+                               "better than each")
+        if "f_mat" in names:
+            vsi = prob.crusher(values, prob.cuts[0].rotor_radius_m)
+            s = np.concatenate([vsi.selections(prob.grid, [c.tip_speed_m_s])[0][0]
+                                [c.feed.fractions > 1e-3] for c in prob.cuts])
+            if not np.any((s > 0.02) & (s < 0.98)):
+                out.append("every size class in the feeds is either almost fully broken "
+                           "(S > 0.98) or unbroken (S < 0.02) at the training speeds: f_mat "
+                           "only sets how sharp the change is and is bounded, not pinned, by "
+                           "these data")
+        return out
+
+    # ------------------------------------------------------------------ use
+    def _check_fitted(self) -> None:
+        if not hasattr(self, "params_"):
+            raise InputError("the calibrator is not fitted yet: call fit(cuts) first",
+                             field="params_")
+
+    def crusher(self, rotor_radius_m: float, tip_speed_m_s: float) -> VSICrusher:
+        """The calibrated model as a :class:`~vsikit.vsi.VSICrusher`."""
+        self._check_fitted()
+        return VSICrusher(rotor_radius_m, tip_speed_m_s, self.params_,
+                          energy_source=self.energy_source, appearance=self.appearance_,
+                          impacts=self.impacts)
+
+    def predict(self, feed: PSD, tip_speed_m_s: float, rotor_radius_m: float) -> PSD:
+        """Predicted product PSD of ``feed`` at a tip speed (m/s) and rotor radius (m)."""
+        return self.crusher(rotor_radius_m, tip_speed_m_s).product(feed).renamed(
+            f"predicted {tip_speed_m_s:g} m/s")

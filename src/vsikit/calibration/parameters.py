@@ -1,0 +1,181 @@
+"""The calibratable parameters: names, documented defaults, bounds and the fitting transform.
+
+The fit works in a transformed space ``z``: ``f_mat`` and ``E0_min`` are positive scale
+parameters and are fitted as ``log(value)``; the others (``alpha``, the cubic's
+``beta1..beta4``, the t10 model's ``t10`` and ``t10_shape``) are fitted as they are.
+Bounds are given in natural units and mapped to ``z``.
+
+Defaults (the values held when a parameter is not varied or cannot be identified) are
+the medians of the thesis's Table 3 for ``f_mat``, ``E0_min`` and ``alpha``, and
+vsikit's default cubic ``beta`` (``DEFAULT_BETA``).
+
+Examples
+--------
+>>> d = default_values()
+>>> d["f_mat"], d["e0_min"], d["alpha"]
+(1.36, 19.39, 0.91)
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from vsikit.breakage.appearance import DEFAULT_BETA
+from vsikit.breakage.params import thesis_table3
+from vsikit.errors import InputError
+
+#: Parameters of the selection function (thesis Eq. 1 with vsikit's threshold reading).
+SELECTION_NAMES = ("f_mat", "e0_min", "alpha")
+#: Parameters of the cubic appearance function (thesis Eq. 2).
+CUBIC_NAMES = ("beta1", "beta2", "beta3", "beta4")
+#: Parameters of the JK t10 appearance family.
+T10_NAMES = ("t10", "t10_shape")
+
+#: Fitted in log space (positive scale parameters).
+LOG_PARAMS = frozenset({"f_mat", "e0_min"})
+
+#: Default bounds in natural units: wide enough for every Table 3 row and well beyond.
+DEFAULT_BOUNDS: dict[str, tuple[float, float]] = {
+    "f_mat": (0.005, 20.0),
+    "e0_min": (1.0, 200.0),
+    "alpha": (0.5, 1.5),
+    "beta1": (0.0, 0.5),
+    "beta2": (-1.0, 4.0),
+    "beta3": (-6.0, 6.0),
+    "beta4": (-4.0, 4.0),
+    "t10": (0.01, 0.95),
+    "t10_shape": (0.2, 3.0),
+}
+
+#: Varied by default: the selection parameters and beta2, beta3. beta1 (the share of
+#: progeny of vanishing size) is held at 0, and beta4 = 1 - beta1 - beta2 - beta3 so that
+#: B(1) = 1 (no progeny above its parent). Add "beta1" to vary it, and pass
+#: ``beta_sum_one=False`` to vary beta4 freely, as thesis Eq. 3 allows.
+DEFAULT_VARY_CUBIC = ("f_mat", "e0_min", "alpha", "beta2", "beta3")
+DEFAULT_VARY_T10 = ("f_mat", "e0_min", "alpha", "t10", "t10_shape")
+
+
+def default_values() -> dict[str, float]:
+    """Documented defaults: Table 3 medians for f_mat, E0_min, alpha; default beta and t10."""
+    rows = [r.params for r in thesis_table3()]
+    out = {
+        "f_mat": float(np.median([p.f_mat for p in rows])),
+        "e0_min": float(np.median([p.e0_min for p in rows])),
+        "alpha": float(np.median([p.alpha for p in rows])),
+    }
+    out.update({f"beta{i + 1}": float(b) for i, b in enumerate(DEFAULT_BETA)})
+    out.update({"t10": 0.2, "t10_shape": 0.8})
+    return out
+
+
+@dataclass(frozen=True)
+class ParameterSpace:
+    """Which parameters vary, their bounds, and the map between natural and fitted values.
+
+    Parameters
+    ----------
+    names:
+        The varied parameters, in order.
+    bounds:
+        Natural-unit bounds per varied parameter.
+    fixed:
+        Values of every parameter (the varied ones' entries are starting values).
+
+    Examples
+    --------
+    >>> sp = ParameterSpace.build(["f_mat", "alpha"], "cubic")
+    >>> z = sp.to_z({"f_mat": 1.0, "alpha": 0.9})
+    >>> [round(float(v), 3) for v in z]
+    [0.0, 0.9]
+    >>> round(sp.values(z)["f_mat"], 3)
+    1.0
+    """
+
+    names: tuple[str, ...]
+    bounds: tuple[tuple[float, float], ...]
+    fixed: Mapping[str, float]
+    beta_sum_one: bool = False
+
+    @classmethod
+    def build(cls, vary: Sequence[str], appearance: str,
+              bounds: Mapping[str, tuple[float, float]] | None = None,
+              start: Mapping[str, float] | None = None,
+              beta_sum_one: bool = True) -> ParameterSpace:
+        """Check the names against the appearance model and fill defaults.
+
+        With ``beta_sum_one`` (cubic only) beta4 is not fitted but follows as
+        ``1 - beta1 - beta2 - beta3``, so the progeny curve reaches 1 at the parent size.
+        """
+        allowed = SELECTION_NAMES + (CUBIC_NAMES if appearance == "cubic" else T10_NAMES)
+        names = tuple(dict.fromkeys(vary))
+        tie = beta_sum_one and appearance == "cubic"
+        for n in names:
+            if n not in allowed:
+                raise InputError(f"cannot vary {n!r} with the {appearance} appearance; "
+                                 f"choose from {', '.join(allowed)}", field="vary")
+            if tie and n == "beta4":
+                raise InputError("beta4 follows from beta1..beta3 (beta_sum_one=True); vary "
+                                 "beta1..beta3, or set beta_sum_one=False", field="vary")
+        given = dict(bounds or {})
+        for n in given:
+            if n not in allowed:
+                raise InputError(f"bounds for unknown parameter {n!r}", field="bounds")
+        b = []
+        for n in names:
+            lo, hi = (float(v) for v in given.get(n, DEFAULT_BOUNDS[n]))
+            if not lo < hi or (n in LOG_PARAMS and lo <= 0):
+                raise InputError(f"bounds of {n} must satisfy 0 < low < high for log "
+                                 f"parameters and low < high otherwise, got ({lo}, {hi})",
+                                 field="bounds")
+            b.append((lo, hi))
+        values = default_values()
+        values.update({k: float(v) for k, v in (start or {}).items()})
+        for n, (lo, hi) in zip(names, b, strict=True):
+            values[n] = float(np.clip(values[n], lo, hi))
+        if tie:
+            values["beta4"] = 1.0 - values["beta1"] - values["beta2"] - values["beta3"]
+        return cls(names, tuple(b), values, tie)
+
+    @staticmethod
+    def _fwd(name: str, v: float) -> float:
+        return float(np.log(v)) if name in LOG_PARAMS else float(v)
+
+    @staticmethod
+    def _inv(name: str, z: float) -> float:
+        return float(np.exp(z)) if name in LOG_PARAMS else float(z)
+
+    @property
+    def z_bounds(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Lower and upper bounds in the fitted space."""
+        lo = np.array([self._fwd(n, b[0]) for n, b in zip(self.names, self.bounds, strict=True)])
+        hi = np.array([self._fwd(n, b[1]) for n, b in zip(self.names, self.bounds, strict=True)])
+        return lo, hi
+
+    def to_z(self, values: Mapping[str, float]) -> NDArray[np.float64]:
+        """Natural values (of the varied parameters) to the fitted space."""
+        return np.array([self._fwd(n, values[n]) for n in self.names])
+
+    def start_z(self) -> NDArray[np.float64]:
+        """The default start in the fitted space."""
+        return self.to_z(self.fixed)
+
+    def values(self, z: NDArray[np.float64]) -> dict[str, float]:
+        """Every parameter's natural value for the fitted vector ``z``."""
+        out = dict(self.fixed)
+        for n, v in zip(self.names, z, strict=True):
+            out[n] = self._inv(n, float(v))
+        if self.beta_sum_one:
+            out["beta4"] = 1.0 - out["beta1"] - out["beta2"] - out["beta3"]
+        return out
+
+    def natural_stderr(self, z: NDArray[np.float64],
+                       se_z: NDArray[np.float64]) -> dict[str, float]:
+        """Standard errors in natural units (delta method through the transform)."""
+        out = {}
+        for n, zi, si in zip(self.names, z, se_z, strict=True):
+            out[n] = float(np.exp(zi) * si) if n in LOG_PARAMS else float(si)
+        return out

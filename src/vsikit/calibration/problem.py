@@ -1,0 +1,121 @@
+"""The calibration objective (thesis Eq. 3) as a residual vector over belt cuts.
+
+Residuals are simulated minus measured cumulative % passing at the grid sieves of
+every training cut (percentage points). Sieves above a cut's top size, where feed
+and product both pass 100 %, carry no information and are left out. The sum of
+squares of the residuals is thesis Eq. 3 (generalised to any number of cuts).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from vsikit.breakage.appearance import Appearance, CubicAppearance, T10Appearance
+from vsikit.breakage.params import RockParameters
+from vsikit.calibration.parameters import ParameterSpace
+from vsikit.calibration.site import BeltCut
+from vsikit.errors import InputError
+from vsikit.vsi.crusher import VSICrusher
+from vsikit.vsi.energy import AnalyticEnergy, EnergySource
+
+#: A sieve passing at least this % in both feed and product is above the top size.
+FULL_PASSING_PCT = 99.95
+
+
+def rock_and_appearance(values: dict[str, float], appearance: str,
+                        name: str = "") -> tuple[RockParameters, Appearance | None]:
+    """Rock parameters and (for t10) the appearance object from a value dict."""
+    beta = (values["beta1"], values["beta2"], values["beta3"], values["beta4"])
+    rock = RockParameters(values["f_mat"], values["e0_min"], values["alpha"], beta, name=name)
+    if appearance == "cubic":
+        return rock, None
+    return rock, T10Appearance(values["t10"], values["t10_shape"])
+
+
+@dataclass
+class CalibrationProblem:
+    """Residuals of a parameter vector against a set of belt cuts.
+
+    Parameters
+    ----------
+    cuts:
+        Training cuts (every cut on the same size grid).
+    space:
+        Varied parameters and their transform.
+    appearance:
+        ``"cubic"`` (thesis Eq. 2) or ``"t10"``.
+    energy_source:
+        Impact-energy source of the model.
+    impacts:
+        Number of impacts ``k``.
+    """
+
+    cuts: Sequence[BeltCut]
+    space: ParameterSpace
+    appearance: str = "cubic"
+    energy_source: EnergySource = field(default_factory=AnalyticEnergy)
+    impacts: int = 1
+    n_evaluations: int = 0
+
+    def __post_init__(self) -> None:
+        if not self.cuts:
+            raise InputError("no belt cuts to calibrate on", field="cuts")
+        grid = self.cuts[0].product.grid
+        if any(c.product.grid != grid for c in self.cuts):
+            raise InputError("every cut must lie on the same size grid", field="cuts")
+        self.grid = grid
+        radii = sorted({c.rotor_radius_m for c in self.cuts})
+        # one vectorised model call per rotor radius
+        self._groups = []
+        for r in radii:
+            idx = [i for i, c in enumerate(self.cuts) if c.rotor_radius_m == r]
+            feeds = np.array([self.cuts[i].feed.fractions for i in idx])
+            speeds = np.array([self.cuts[i].tip_speed_m_s for i in idx])
+            self._groups.append((r, idx, feeds, speeds))
+        self.measured_pct = np.array([c.product.passing_pct for c in self.cuts])
+        feed_pct = np.array([c.feed.passing_pct for c in self.cuts])
+        self.masks = (self.measured_pct < FULL_PASSING_PCT) | (feed_pct < FULL_PASSING_PCT)
+        self.n_residuals = int(self.masks.sum())
+
+    def crusher(self, values: dict[str, float], rotor_radius_m: float,
+                tip_speed_m_s: float = 70.0) -> VSICrusher:
+        """The model crusher for a set of parameter values."""
+        rock, app = rock_and_appearance(values, self.appearance)
+        if app is None:
+            app = CubicAppearance(rock.beta)
+        return VSICrusher(rotor_radius_m, tip_speed_m_s, rock, energy_source=self.energy_source,
+                          appearance=app, impacts=self.impacts)
+
+    def simulated_pct(self, z: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Simulated cumulative % passing per cut, shape ``(n_cuts, n_sieves)``."""
+        values = self.space.values(np.asarray(z, dtype=float))
+        out = np.empty_like(self.measured_pct)
+        for r, idx, feeds, speeds in self._groups:
+            vsi = self.crusher(values, r)
+            frac = vsi.product_fractions(self.grid, feeds, speeds)
+            out[idx] = 100.0 * self.grid.passing(frac)
+        self.n_evaluations += 1
+        return out
+
+    def residual_matrix(self, z: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Simulated minus measured passing (%-points) per cut and sieve; 0 off the masks."""
+        return np.where(self.masks, self.simulated_pct(z) - self.measured_pct, 0.0)
+
+    def residuals(self, z: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The residual vector (%-points) over every informative sieve of every cut."""
+        return (self.simulated_pct(z) - self.measured_pct)[self.masks]
+
+    def objective(self, z: NDArray[np.float64]) -> float:
+        """Thesis Eq. 3: the sum of squared residuals (%-points squared)."""
+        r = self.residuals(z)
+        return float(r @ r)
+
+    def rms_per_cut(self, z: NDArray[np.float64]) -> NDArray[np.float64]:
+        """RMS residual (%-points) of each cut over its informative sieves."""
+        res = self.residual_matrix(z)
+        n = np.maximum(self.masks.sum(axis=1), 1)
+        return np.sqrt((res**2).sum(axis=1) / n)

@@ -1,0 +1,150 @@
+"""``vsikit calibrate``: fit a site's belt cuts, validate on the held-out speeds, save."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated, Any
+
+import typer
+
+from vsikit.cli.common import emit_json, user_errors
+
+CALIBRATE_HELP = """Calibrate f_mat, E0_min, alpha and the appearance on a site's belt cuts.
+
+Trains on the lowest and highest tip speeds (or --train), predicts every cut, and
+prints measured against predicted P20/P50/P80. The site file is TOML (see
+docs/calibration.md). --save stores the fitted rock in the material database.
+
+Examples:
+
+  vsikit calibrate examples/sites/diabase_one_feed/site.toml
+
+  vsikit calibrate site.toml --train 69 79 --plot-dir out/cal --json
+
+  vsikit calibrate site.toml --save --name "Granite, Example quarry" --db rocks.sqlite
+"""
+
+
+def calibrate(
+    site_file: Annotated[Path, typer.Argument(help="Site TOML file.", metavar="SITE.toml")],
+    train: Annotated[tuple[float, float] | None, typer.Option(
+        "--train", help="The two tip speeds (m/s) to train on.")] = None,
+    save: Annotated[bool, typer.Option("--save", help="Store the fit in the database.")] = False,
+    name: Annotated[str | None, typer.Option(
+        "--name", help="Record name for --save (default: '<rock type>, <site> (calibrated)').")
+    ] = None,
+    replace: Annotated[bool, typer.Option("--replace",
+                                          help="With --save: overwrite a same-named record.")
+                       ] = False,
+    db: Annotated[str | None, typer.Option(
+        "--db", help="Database URL or SQLite file (default: $VSIKIT_DB, else the user data dir).")
+    ] = None,
+    plot_dir: Annotated[Path | None, typer.Option(
+        "--plot-dir", help="Write parity, PSD and extrapolation PNGs here.")] = None,
+    extrapolate: Annotated[list[float] | None, typer.Option(
+        "--extrapolate", help="Tip speed (m/s) to predict beyond training (repeatable).")] = None,
+    vary: Annotated[str | None, typer.Option(
+        "--vary", help="Comma-separated parameters to fit (default f_mat,e0_min,alpha,"
+                       "beta2,beta3).")] = None,
+    seed: Annotated[int | None, typer.Option("--seed", help="Random seed (default: the site "
+                                                            "file's, else 0).")] = None,
+    energy_table: Annotated[Path | None, typer.Option(
+        "--energy-table", help="DEM energy table instead of the analytic exit energy.")] = None,
+    friction: Annotated[float, typer.Option("--friction", help="Bed friction coefficient.")
+                        ] = 0.0,
+    bed_angle: Annotated[float, typer.Option("--bed-angle-deg", help="Bed angle (degrees).")
+                         ] = 0.0,
+    as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
+) -> None:
+    """Calibrate a site."""
+    from vsikit.calibration import Calibrator, load_site, validate
+    from vsikit.cli.core import build_energy_source
+
+    with user_errors():
+        site = load_site(site_file)
+        source = build_energy_source(None, friction, bed_angle, energy_table)
+        kw: dict[str, Any] = {}
+        if vary:
+            kw["vary"] = [v.strip() for v in vary.split(",") if v.strip()]
+        use_seed = seed if seed is not None else (site.seed if site.seed is not None else 0)
+        cal = Calibrator(seed=use_seed, energy_source=source, **kw)
+        speeds = train if train else site.train_tip_speeds_m_s
+        val = validate(site.cuts, speeds, cal, extrapolate or site.extrapolate_tip_speeds_m_s)
+        res = cal.result_
+        out: dict[str, Any] = {
+            "site": site.name, "rock_type": site.rock_type, "site_file": str(site_file),
+            "synthetic": site.synthetic, "energy_source": source.describe(), "seed": use_seed,
+            "train_tip_speeds_m_s": list(val.train_speeds_m_s),
+            "params": cal.params_.as_dict(), "stderr": cal.stderr_,
+            "objective": res.objective, "rms_total_pct": res.rms_total_pct,
+            "rms_pct": res.rms_pct, "messages": list(res.messages),
+            "elapsed_s": res.elapsed_s,
+            "validation": [r.as_dict() for r in val.rows],
+            "extrapolation": [{"tip_speed_m_s": v, **{f"P{x}_predicted_mm": p.pxx_mm(x)
+                                                       for x in (20, 50, 80)}}
+                              for v, p in val.extrapolated.items()],
+        }
+        if plot_dir is not None:
+            from vsikit.report.calibration_plots import save_calibration_plots
+
+            out["plots"] = [str(p) for p in save_calibration_plots({site.name: val}, plot_dir)]
+        if save:
+            out["saved"] = _save(site, cal, val, name, replace, db, str(site_file))
+    if as_json:
+        emit_json(out)
+        return
+    typer.echo(_format(out))
+
+
+def _save(site: Any, cal: Any, val: Any, name: str | None, replace: bool, db: str | None,
+          data_source: str) -> dict[str, Any]:
+    from vsikit.materials import MaterialDatabase, RockRecord
+
+    p = cal.params_
+    rec = RockRecord(
+        name=name or f"{site.rock_type.capitalize()}, {site.name} (calibrated)",
+        rock_type=site.rock_type, site=site.name, location=site.location,
+        top_size_mm=site.nominal_top_size_mm, feed_source=site.feed_source,
+        f_mat=p.f_mat, e0_min=p.e0_min, alpha=p.alpha, beta=p.beta, provenance="calibrated",
+        data_source=data_source, fit_rms_pct=cal.result_.rms_total_pct,
+        notes=(("SYNTHETIC data; " if site.synthetic else "") +
+               f"trained on {', '.join(f'{v:g}' for v in val.train_speeds_m_s)} m/s; "
+               f"energy: {cal.energy_source.describe()}; seed {cal.seed}"))
+    with MaterialDatabase.open(db) as mdb:
+        rock_id = mdb.add(rec, replace=replace)
+        url = mdb.url
+    return {"id": rock_id, "name": rec.name, "db": url}
+
+
+def _format(o: dict[str, Any]) -> str:
+    p, se = o["params"], o["stderr"]
+    lines = [f"{o['site']} ({o['rock_type']}){' - SYNTHETIC data' if o['synthetic'] else ''}",
+             f"trained on {', '.join(f'{v:g}' for v in o['train_tip_speeds_m_s'])} m/s; "
+             f"energy: {o['energy_source']}",
+             f"objective (Eq. 3) {o['objective']:.4g} %-pt^2, training RMS "
+             f"{o['rms_total_pct']:.3f} %-pt, {o['elapsed_s']:.2f} s"]
+    for k in ("f_mat", "e0_min", "alpha"):
+        lines.append(f"  {k:7s} {p[k]:10.4g} +/- {se[k]:.3g}")
+    lines.append("  beta    " + ", ".join(f"{b:.4g}" for b in p["beta"]))
+    lines.append(f"{'m/s':>6} {'role':>9} " + " ".join(
+        f"{k + ' meas':>9} {k + ' pred':>9} {'err %':>6}" for k in ("P20", "P50", "P80")) +
+        f" {'RMS %-pt':>8}")
+    for r in o["validation"]:
+        lines.append(f"{r['tip_speed_m_s']:6g} {r['role']:>9} " + " ".join(
+            f"{r[k + '_measured_mm']:9.3f} {r[k + '_predicted_mm']:9.3f} "
+            f"{r[k + '_error_pct']:6.1f}" for k in ("P20", "P50", "P80")) +
+            f" {r['rms_pct']:8.3f}")
+    for e in o["extrapolation"]:
+        lines.append(f"extrapolated {e['tip_speed_m_s']:g} m/s: P20 {e['P20_predicted_mm']:.3f}"
+                     f", P50 {e['P50_predicted_mm']:.3f}, P80 {e['P80_predicted_mm']:.3f} mm")
+    lines += [f"note: {m}" for m in o["messages"]]
+    if "plots" in o:
+        lines.append("plots: " + ", ".join(o["plots"]))
+    if "saved" in o:
+        lines.append(f"saved as #{o['saved']['id']} '{o['saved']['name']}' in {o['saved']['db']}")
+    return "\n".join(lines)
+
+
+def register(app: typer.Typer) -> None:
+    """Add ``vsikit calibrate`` to ``app``."""
+    app.command("calibrate", help=CALIBRATE_HELP)(calibrate)

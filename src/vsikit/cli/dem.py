@@ -1,0 +1,161 @@
+"""``vsikit dem``: build, run and analyse DEM cases of the VSI; make energy tables."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from vsikit.cli.common import emit_json, user_errors
+
+app = typer.Typer(help="DEM of the VSI on LIGGGHTS: build, run, analyse, energy tables.",
+                  no_args_is_help=True)
+
+
+@app.command("build")
+def build(
+    case_file: Annotated[Path, typer.Argument(help="Case TOML file.")],
+    out: Annotated[Path | None, typer.Option("--out", "-o",
+                                             help="Run folder (default out/dem/NAME).")] = None,
+    as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
+) -> None:
+    """Validate a case and write its run folder (STL meshes, input script).
+
+    Example: vsikit dem build examples/dem/tiny_ci.toml -o out/dem/tiny
+    """
+    with user_errors():
+        from vsikit.dem.case import load_case
+        from vsikit.dem.runner import build_run
+
+        case = load_case(case_file)
+        run_dir = build_run(case, out or Path("out") / "dem" / case.name)
+        info = {"run_dir": str(run_dir), "case": case.name, "stage": case.stage,
+                "time_step_s": case.time_step_s, "stable_time_step_s": case.stable_time_step_s,
+                "contact_time_s": case.contact_time_s, "dump_every_steps": case.dump_every,
+                "n_steps": case.n_steps, "softened_stiffness": case.contact.softened}
+        if as_json:
+            emit_json(info)
+        else:
+            typer.echo(f"built {run_dir}: {case.n_steps} steps of {case.time_step_s:.3g} s "
+                       f"(limit {case.stable_time_step_s:.3g} s), local dumps every "
+                       f"{case.dump_every} steps")
+
+
+@app.command("run")
+def run(
+    run_dir: Annotated[Path, typer.Argument(help="Run folder from 'vsikit dem build'.")],
+    np_: Annotated[int, typer.Option("--np", help="MPI ranks.")] = 1,
+    max_wall_s: Annotated[float | None, typer.Option(
+        "--max-wall-s", help="Stop after this many seconds; the next call resumes.")] = None,
+    fresh: Annotated[bool, typer.Option("--fresh", help="Ignore restart files.")] = False,
+    as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
+) -> None:
+    """Run (or resume) the engine on a run folder, with progress and a wall-clock limit.
+
+    Example: vsikit dem run out/dem/tiny --np 2 --max-wall-s 600
+    """
+    with user_errors():
+        from vsikit.dem.runner import Progress, run_case
+
+        def show(p: Progress) -> None:
+            if not as_json:
+                sys.stderr.write("\r" + p.line() + " " * 4)
+                sys.stderr.flush()
+
+        res = run_case(run_dir, n_ranks=np_, max_wall_s=max_wall_s, progress=show, fresh=fresh)
+        if not as_json:
+            sys.stderr.write("\n")
+        if as_json:
+            emit_json(res.as_dict())
+        else:
+            typer.echo(f"{res.status}: {res.steps} steps, {res.n_events} collision events, "
+                       f"{res.wall_s:.1f} s wall ({res.parse_s:.1f} s parsing)")
+
+
+@app.command("bed")
+def bed(
+    run_dir: Annotated[Path, typer.Argument(help="Finished isolated-rotor run folder.")],
+    out: Annotated[Path | None, typer.Option(
+        "--out", "-o", help="Case TOML of the full run with the solid bed.")] = None,
+    as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
+) -> None:
+    """Stage two of the two-stage procedure: dead bed -> simplified rotor and its case.
+
+    Example: vsikit dem bed out/dem/ref_r255_isolated -o full.toml
+    """
+    with user_errors():
+        from vsikit.dem.bed import find_dead_bed, simplified_case, write_simplified_rotor
+        from vsikit.dem.case import case_to_toml
+        from vsikit.dem.runner import load_run
+
+        case = load_run(run_dir)
+        found = find_dead_bed(case, run_dir)
+        stl = write_simplified_rotor(case, found, Path(run_dir) / "rotor_simplified.stl")
+        full = simplified_case(case, found)
+        target = out or Path(run_dir) / f"{full.name}.toml"
+        target.write_text(case_to_toml(full))
+        info = found.as_dict() | {"simplified_rotor_stl": str(stl), "full_case": str(target)}
+        if as_json:
+            emit_json(info)
+        else:
+            typer.echo(f"{found.n_trapped} trapped particles, bed angle "
+                       f"{found.bed_angle_deg:.1f} deg; wrote {stl} and {target}")
+
+
+@app.command("analyze")
+def analyze(
+    run_dir: Annotated[Path, typer.Argument(help="Finished run folder.")],
+    out: Annotated[Path | None, typer.Option("--out", "-o",
+                                             help="Plot folder (default RUN/analysis).")] = None,
+    as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
+) -> None:
+    """Collision map, first-collision probability, energy spectrum, energies per size class.
+
+    Example: vsikit dem analyze out/dem/tiny --json
+    """
+    with user_errors():
+        from vsikit.dem.analyses import load_run_data, summarize
+        from vsikit.report.dem_plots import write_run_plots
+
+        data = load_run_data(run_dir)
+        summary = summarize(data)
+        plots = write_run_plots(data, out or Path(run_dir) / "analysis")
+        summary["plots"] = [str(p) for p in plots]
+        if as_json:
+            emit_json(summary)
+        else:
+            for key in ("particles", "particles_left_rotor", "events", "mean_max_energy_j_kg",
+                        "collisions_per_particle", "large_collisions_per_particle",
+                        "median_first_collision_m", "mean_rotor_residence_s",
+                        "mean_exit_speed_m_s"):
+                typer.echo(f"{key}: {summary[key]:.4g}" if isinstance(summary[key], float)
+                           else f"{key}: {summary[key]}")
+            typer.echo("plots: " + ", ".join(summary["plots"]))
+
+
+@app.command("table")
+def table(
+    run_dirs: Annotated[list[Path], typer.Argument(help="Finished runs at several tip speeds.")],
+    out: Annotated[Path, typer.Option("--out", "-o", help="Energy table JSON to write.")],
+    n_quantiles: Annotated[int, typer.Option("--n-quantiles", help="Energy values per class.")
+                           ] = 20,
+    as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
+) -> None:
+    """Turn runs at several tip speeds into an energy table for 'vsikit predict'.
+
+    Example: vsikit dem table out/dem/r50 out/dem/r60 out/dem/r70 -o table.json
+    """
+    with user_errors():
+        from vsikit.dem.analyses import table_from_runs
+
+        t = table_from_runs(list(run_dirs), n_quantiles=n_quantiles)
+        t.write(out)
+        info = {"table": str(out), "describe": t.describe(),
+                "tip_speeds_m_s": t.tip_speeds_m_s, "diameters_mm": t.diameters_m * 1000,
+                "mean_energy_j_kg": t.mean_j_kg()}
+        if as_json:
+            emit_json(info)
+        else:
+            typer.echo(f"wrote {out}: {t.describe()}")

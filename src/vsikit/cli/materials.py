@@ -1,0 +1,320 @@
+"""``vsikit materials``: list, show, add, import, export and delete rock records.
+
+Also the helpers behind ``vsikit predict --material`` and ``--rock-type``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import TYPE_CHECKING, Annotated, Any
+
+import typer
+
+from vsikit.breakage import DEFAULT_BETA, RockParameters
+from vsikit.cli.common import emit_json, user_errors
+from vsikit.errors import InputError
+
+if TYPE_CHECKING:
+    from vsikit.materials import MaterialDatabase, PredictionBand, RockRecord
+    from vsikit.psd import PSD
+    from vsikit.vsi import EnergySource
+
+app = typer.Typer(
+    help="""The material database: rocks with published or calibrated parameters.
+
+An SQLite file in the user data dir, unless --db or $VSIKIT_DB names
+another file or an SQLAlchemy URL (e.g. postgresql://user@host/vsikit).
+Created and seeded with the 19 rows of the thesis's Table 3 on first use.
+
+Examples:
+
+  vsikit materials list --rock-type granite
+
+  vsikit materials show "Granite, Källered (16 mm)" --json
+
+  vsikit materials export rocks.csv --db /tmp/test.sqlite
+""",
+    no_args_is_help=True,
+)
+
+DbOption = Annotated[str | None, typer.Option(
+    "--db", help="Database URL or SQLite file (default: $VSIKIT_DB, else the user data dir).")]
+JsonOption = Annotated[bool, typer.Option("--json", help="Print one JSON object.")]
+
+
+def open_db(db: str | None) -> MaterialDatabase:
+    """Open the database the ``--db`` option names (or the default one)."""
+    from vsikit.materials import MaterialDatabase
+
+    return MaterialDatabase.open(db)
+
+
+def _fmt(v: float | None, spec: str = "g") -> str:
+    return "-" if v is None else format(v, spec)
+
+
+def _table(records: list[RockRecord]) -> str:
+    lines = [f"{'id':>4}  {'name':<34} {'type':<17} {'top mm':>6} {'f_mat':>6} {'E0_min':>7} "
+             f"{'alpha':>5}  {'provenance':<10} {'rms %':>5}"]
+    for r in records:
+        lines.append(f"{r.id:>4}  {r.name[:34]:<34} {r.rock_type[:17]:<17} "
+                     f"{_fmt(r.top_size_mm):>6} {r.f_mat:6.3g} {r.e0_min:7.4g} {r.alpha:5.3g}  "
+                     f"{r.provenance:<10} {_fmt(r.fit_rms_pct, '.2f'):>5}")
+    return "\n".join(lines)
+
+
+@app.command("list")
+def list_cmd(
+    rock_type: Annotated[str | None, typer.Option("--rock-type",
+                                                  help="Only this geological type.")] = None,
+    top_size: Annotated[float | None, typer.Option(
+        "--top-size-mm", help="Only rocks with a top size near this (mm, within 25 %).")] = None,
+    db: DbOption = None,
+    as_json: JsonOption = False,
+) -> None:
+    """List the rock records.
+
+    Examples:
+
+      vsikit materials list
+
+      vsikit materials list --rock-type granite --top-size-mm 11.2 --json
+    """
+    with user_errors():
+        with open_db(db) as mdb:
+            if rock_type is None and top_size is not None:
+                raise InputError("--top-size-mm needs --rock-type", field="top_size_mm")
+            recs = mdb.list() if rock_type is None else mdb.find(rock_type, top_size)
+            url, version = mdb.url, mdb.schema_version
+    if as_json:
+        emit_json({"database": url, "schema_version": version, "count": len(recs),
+                   "rocks": [r.as_dict() for r in recs]})
+        return
+    typer.echo(f"{len(recs)} rock(s) in {url}")
+    if recs:
+        typer.echo(_table(recs))
+
+
+@app.command("show")
+def show_cmd(
+    name_or_id: Annotated[str, typer.Argument(help="Record name or id.")],
+    db: DbOption = None,
+    as_json: JsonOption = False,
+) -> None:
+    """Show one rock record in full.
+
+    Examples:
+
+      vsikit materials show 13
+
+      vsikit materials show "Granite, Källered (16 mm)" --json
+    """
+    with user_errors():
+        with open_db(db) as mdb:
+            rec = mdb.get(name_or_id)
+            url = mdb.url
+    if as_json:
+        emit_json({"database": url, "rock": rec.as_dict()})
+        return
+    for key, value in rec.as_dict().items():
+        typer.echo(f"{key:>12}: {'' if value is None else value}")
+
+
+@app.command("add")
+def add_cmd(
+    name: Annotated[str, typer.Option("--name", help="Unique record name.")],
+    rock_type: Annotated[str, typer.Option("--rock-type", help="Geological type.")],
+    fmat: Annotated[float, typer.Option("--fmat", help="f_mat, kg/(J m).")],
+    e0min: Annotated[float, typer.Option("--e0min", help="E0_min, J/kg m^alpha.")],
+    alpha: Annotated[float, typer.Option("--alpha", help="Threshold exponent.")],
+    beta: Annotated[tuple[float, float, float, float], typer.Option(
+        "--beta", help="Cubic appearance beta1..beta4.")] = DEFAULT_BETA,
+    site: Annotated[str, typer.Option("--site", help="Site or quarry.")] = "",
+    location: Annotated[str, typer.Option("--location", help="Where the site is.")] = "",
+    top_size: Annotated[float | None, typer.Option("--top-size-mm",
+                                                   help="Feed top size (mm).")] = None,
+    feed_source: Annotated[str, typer.Option("--feed-source",
+                                             help="How the feed was sampled.")] = "",
+    provenance: Annotated[str, typer.Option(
+        "--provenance", help="published, calibrated or estimated.")] = "estimated",
+    data_source: Annotated[str, typer.Option("--data-source",
+                                             help="From which data.")] = "",
+    fit_rms: Annotated[float | None, typer.Option(
+        "--fit-rms-pct", help="Fit RMS of cumulative passing (%-points).")] = None,
+    notes: Annotated[str, typer.Option("--notes", help="Free text.")] = "",
+    replace: Annotated[bool, typer.Option("--replace",
+                                          help="Overwrite a record of the same name.")] = False,
+    db: DbOption = None,
+    as_json: JsonOption = False,
+) -> None:
+    """Add one rock record (one transaction).
+
+    Examples:
+
+      vsikit materials add --name "Quarry X granite" --rock-type granite
+      --fmat 1.4 --e0min 18 --alpha 0.9 --top-size-mm 16 --site "Quarry X"
+
+      vsikit materials add --name lab --rock-type gneiss --fmat 0.8
+      --e0min 19 --alpha 0.92 --provenance estimated --json
+    """
+    from vsikit.materials import RockRecord
+
+    with user_errors():
+        rec = RockRecord(name=name, rock_type=rock_type, f_mat=fmat, e0_min=e0min, alpha=alpha,
+                         beta=beta, site=site, location=location, top_size_mm=top_size,
+                         feed_source=feed_source, provenance=provenance,
+                         data_source=data_source, fit_rms_pct=fit_rms, notes=notes)
+        with open_db(db) as mdb:
+            rid = mdb.add(rec, replace=replace)
+            stored = mdb.get(rid)
+            url = mdb.url
+    if as_json:
+        emit_json({"database": url, "id": rid, "rock": stored.as_dict()})
+        return
+    typer.echo(f"added #{rid} {stored.name!r} to {url}")
+
+
+@app.command("import")
+def import_cmd(
+    csv_path: Annotated[Path, typer.Argument(help="CSV of rock records (see docs).")],
+    replace: Annotated[bool, typer.Option(
+        "--replace", help="Overwrite records whose names exist.")] = False,
+    db: DbOption = None,
+    as_json: JsonOption = False,
+) -> None:
+    """Import rock records from CSV: every row or, on any bad row, none.
+
+    Required columns: name, rock_type, f_mat, e0_min, alpha. Optional:
+    site, location, top_size_mm, feed_source, beta1..beta4, provenance,
+    data_source, fit_rms_pct, notes.
+
+    Examples:
+
+      vsikit materials import rocks.csv
+
+      vsikit materials import rocks.csv --replace --db /tmp/test.sqlite --json
+    """
+    from vsikit.materials import import_rocks_csv
+
+    with user_errors():
+        with open_db(db) as mdb:
+            ids = import_rocks_csv(mdb, csv_path, replace=replace)
+            url = mdb.url
+    if as_json:
+        emit_json({"database": url, "file": str(csv_path), "imported": len(ids), "ids": ids})
+        return
+    typer.echo(f"imported {len(ids)} rock(s) from {csv_path} into {url}")
+
+
+@app.command("export")
+def export_cmd(
+    csv_path: Annotated[Path, typer.Argument(help="CSV file to write.")],
+    rock_type: Annotated[str | None, typer.Option("--rock-type",
+                                                  help="Only this geological type.")] = None,
+    db: DbOption = None,
+    as_json: JsonOption = False,
+) -> None:
+    """Export rock records to CSV (re-importable with 'vsikit materials import').
+
+    Examples:
+
+      vsikit materials export rocks.csv
+
+      vsikit materials export granite.csv --rock-type granite --json
+    """
+    from vsikit.materials import write_rocks_csv
+
+    with user_errors():
+        with open_db(db) as mdb:
+            recs = mdb.list() if rock_type is None else mdb.find(rock_type)
+            url = mdb.url
+        write_rocks_csv(recs, csv_path)
+    if as_json:
+        emit_json({"database": url, "file": str(csv_path), "exported": len(recs)})
+        return
+    typer.echo(f"exported {len(recs)} rock(s) from {url} to {csv_path}")
+
+
+@app.command("delete")
+def delete_cmd(
+    name_or_id: Annotated[str, typer.Argument(help="Record name or id.")],
+    db: DbOption = None,
+    as_json: JsonOption = False,
+) -> None:
+    """Delete one rock record.
+
+    Examples:
+
+      vsikit materials delete "Quarry X granite"
+
+      vsikit materials delete 20 --json
+    """
+    with user_errors():
+        with open_db(db) as mdb:
+            rec = mdb.delete(name_or_id)
+            url = mdb.url
+    if as_json:
+        emit_json({"database": url, "deleted": rec.as_dict()})
+        return
+    typer.echo(f"deleted #{rec.id} {rec.name!r} from {url}")
+
+
+# -- helpers of 'vsikit predict' -------------------------------------------------------------
+def material_parameters(material: str, db: str | None,
+                        given: tuple[float | None, ...] = ()) -> RockParameters:
+    """The rock parameters of a database record, for ``predict --material``.
+
+    ``given`` holds --fmat/--e0min/--alpha; giving them as well is an error.
+    """
+    if any(v is not None for v in given):
+        raise InputError("give either --material or --fmat/--e0min/--alpha, not both",
+                         field="material")
+    with open_db(db) as mdb:
+        return mdb.get(material).params
+
+
+def band_prediction(feed: PSD, rock_type: str, top_size_mm: float | None, db: str | None,
+                    rotor_radius_m: float, tip_speed_m_s: float, energy_source: EnergySource,
+                    impacts: int) -> PredictionBand:
+    """The rock-type band of ``predict --rock-type``."""
+    from vsikit.materials import rock_type_band
+
+    with open_db(db) as mdb:
+        return rock_type_band(mdb, rock_type, feed, rotor_radius_m, tip_speed_m_s,
+                              top_size_mm=top_size_mm, energy_source=energy_source,
+                              impacts=impacts)
+
+
+def band_summary(band: PredictionBand, rock_type: str, plot: Path | None) -> dict[str, Any]:
+    """JSON-ready summary of a band (and write its plot)."""
+    out = {"rock_type": rock_type, **band.as_dict()}
+    if plot is not None:
+        from vsikit.report.demo_materials import save_band_plot
+
+        save_band_plot(band, plot, title=f"{rock_type}: {len(band.members)} rocks at "
+                                         f"{band.tip_speed_m_s:g} m/s")
+        out["plot"] = str(plot)
+    return out
+
+
+def format_band(s: dict[str, Any]) -> str:
+    """Human-readable text of a band summary."""
+    lines = [f"rock type {s['rock_type']!r}: {s['n_members']} rock(s) at {s['tip_speed_m_s']:g} "
+             f"m/s (rotor radius {s['rotor_radius_m']:g} m); central = {s['central_method']}; "
+             f"energy: {s['energy_source']}",
+             f"{'sieve mm':>9} {'feed %':>8} {'central %':>10} {'min %':>8} {'max %':>8}"]
+    for row in zip(s["sieves_mm"], s["feed_passing_pct"], s["central_passing_pct"],
+                   s["band_min_passing_pct"], s["band_max_passing_pct"], strict=True):
+        lines.append(f"{row[0]:9g} {row[1]:8.2f} {row[2]:10.2f} {row[3]:8.2f} {row[4]:8.2f}")
+    lines.append(f"{'':9} {'central':>8} {'min':>8} {'max':>8}")
+    for key, label in (("P20_mm", "P20 mm"), ("P50_mm", "P50 mm"), ("P80_mm", "P80 mm"),
+                       ("filler_pct", "filler %")):
+        v = s[key]
+        lines.append(f"{label:>9} {v['central']:8.3f} {v['min']:8.3f} {v['max']:8.3f}")
+    lines.append("rocks:")
+    for m in s["members"]:
+        lines.append(f"  #{m['id']} {m['name']}: P50 {m['P50_mm']:.3f} mm, "
+                     f"P80 {m['P80_mm']:.3f} mm, filler {m['filler_pct']:.2f} %")
+    if "plot" in s:
+        lines.append(f"plot: {s['plot']}")
+    return "\n".join(lines)

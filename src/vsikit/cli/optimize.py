@@ -1,0 +1,167 @@
+"""``vsikit optimize`` and ``vsikit sweep``: best settings for a product spec, and what-ifs."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from vsikit.cli.common import EXIT_NOT_MET, emit_json, user_errors
+
+OPTIMIZE_HELP = """Choose settings that meet a product spec at least energy, filler or most yield.
+
+CASE is a single-VSI case file (see examples/cases/), a site file with [[cut]] belt cuts
+(the rock is calibrated first) or a plant flowsheet (examples/plants/). Each --vary
+NAME=LOW:HIGH[:POINTS] is a decision variable ("unit.parameter"). The chosen setting
+always meets the spec and every machine limit; when no setting can, the closest one is
+printed as INFEASIBLE with its misses, and the exit code is 3.
+
+Examples:
+
+  vsikit optimize examples/cases/vsi_sand.toml --spec examples/specs/sand_0_4.toml
+  --vary vsi.tip_speed_m_s=45:85
+
+  vsikit optimize examples/plants/vsi_sand_plant.toml --spec examples/specs/sand_0_4.toml
+  --vary vsi.tip_speed_m_s=45:85 --vary screen.aperture_mm=3.5:5 --pareto --json
+
+  vsikit optimize CASE.toml --spec SPEC.toml --vary vsi.tip_speed_m_s=45:85
+  --objective yield --report out/opt
+"""
+
+SWEEP_HELP = """What-if sweep: product, energy, filler and yield over one or two settings.
+
+Examples:
+
+  vsikit sweep examples/cases/vsi_sand.toml --spec examples/specs/sand_0_4.toml
+  --vary vsi.tip_speed_m_s=45:85:9
+
+  vsikit sweep PLANT.toml --spec SPEC.toml --vary vsi.tip_speed_m_s=50:80
+  --vary screen.aperture_mm=3.5:5 --points 5 --csv sweep.csv --report out/sweep
+"""
+
+CaseArg = Annotated[Path, typer.Argument(help="VSI case, site or plant TOML file.")]
+SpecOpt = Annotated[Path, typer.Option("--spec", help="Product specification TOML.")]
+VaryOpt = Annotated[list[str], typer.Option(
+    "--vary", help="Decision variable NAME=LOW:HIGH[:POINTS], e.g. vsi.tip_speed_m_s=45:85.")]
+JsonOpt = Annotated[bool, typer.Option("--json", help="Print one JSON object.")]
+ReportOpt = Annotated[Path | None, typer.Option("--report", help="Write an HTML report here.")]
+SeedOpt = Annotated[int, typer.Option("--seed", help="Seed (calibration, Sobol designs).")]
+
+
+def optimize(
+    case: CaseArg,
+    spec: SpecOpt,
+    vary: VaryOpt,
+    objective: Annotated[str, typer.Option(
+        "--objective", help="energy (kWh/t, min), filler (t/h, min) or yield (t/h, max).")
+    ] = "energy",
+    pareto: Annotated[bool, typer.Option(
+        "--pareto", help="Also return the Pareto set of energy vs filler vs yield.")] = False,
+    points: Annotated[int | None, typer.Option(
+        "--points", help="Grid points per variable in the sampling stage.")] = None,
+    seed: SeedOpt = 0,
+    as_json: JsonOpt = False,
+    report: ReportOpt = None,
+) -> None:
+    """Optimise settings for a product spec."""
+    from vsikit.optimize import Optimizer, Variable, load_evaluator, load_spec
+
+    with user_errors():
+        product_spec = load_spec(spec)
+        evaluator = load_evaluator(case, seed=seed, product=product_spec.product)
+        variables = [Variable.parse(v) for v in vary]
+        res = Optimizer(objective, pareto=pareto, points=points, seed=seed).run(
+            evaluator, product_spec, variables)
+        out = res.to_dict()
+        out["case"] = str(case)
+        if report is not None:
+            from vsikit.report.optimize_plots import write_optimization_report
+
+            out["report"] = str(write_optimization_report(
+                res, report, f"vsikit optimisation: {evaluator.name}"))
+    if as_json:
+        emit_json(out)
+    else:
+        typer.echo(format_result(out))
+    if not res.feasible:
+        raise typer.Exit(EXIT_NOT_MET)
+
+
+def format_result(out: dict[str, object]) -> str:
+    """Human-readable text of an optimisation's JSON."""
+    lines = [str(out["message"])]
+    best = out["best"]
+    assert isinstance(best, dict)
+    m = best["metrics"]
+    if m:
+        lines.append(f"  specific energy {m['specific_energy_kwh_t']:.3f} kWh/t of product, "
+                     f"power {m['power_kw']:.1f} kW")
+        lines.append(f"  yield {m['yield_tph']:.1f} t/h, filler made {m['filler_tph']:.2f} t/h "
+                     f"({m['filler_pct']:.2f} % of output), product P50 {m['P50_mm']:.2f} mm")
+    base = out.get("baseline")
+    if isinstance(base, dict) and base["metrics"]:
+        b = base["metrics"]
+        s = ", ".join(f"{k} = {v:.4g}" for k, v in base["settings"].items())
+        lines.append(f"  current ({s}): {b['specific_energy_kwh_t']:.3f} kWh/t, yield "
+                     f"{b['yield_tph']:.1f} t/h, spec {'met' if base['feasible'] else 'NOT met'}")
+    front = out.get("pareto")
+    if isinstance(front, list):
+        lines.append(f"Pareto set: {len(front)} settings"
+                     + (" (every few shown; --json lists all)" if len(front) > 12 else ""))
+        step = max(1, -(-len(front) // 12))
+        for row in front[::step]:
+            lines.append("  " + ", ".join(f"{k} {v:.4g}" for k, v in row.items()))
+    if "report" in out:
+        lines.append(f"report written to {out['report']}")
+    return "\n".join(lines)
+
+
+def sweep(
+    case: CaseArg,
+    spec: SpecOpt,
+    vary: VaryOpt,
+    points: Annotated[int | None, typer.Option(
+        "--points", help="Points per variable (default 21 for one, 9 for two).")] = None,
+    csv: Annotated[Path | None, typer.Option("--csv", help="Write the table as CSV.")] = None,
+    seed: SeedOpt = 0,
+    as_json: JsonOpt = False,
+    report: ReportOpt = None,
+) -> None:
+    """What-if sweep over one or two settings."""
+    from vsikit.optimize import Variable, load_evaluator, load_spec
+    from vsikit.optimize import sweep as run_sweep
+
+    with user_errors():
+        product_spec = load_spec(spec)
+        evaluator = load_evaluator(case, seed=seed, product=product_spec.product)
+        res = run_sweep(evaluator, product_spec, [Variable.parse(v) for v in vary], points)
+        if csv is not None:
+            csv.parent.mkdir(parents=True, exist_ok=True)
+            res.table.to_csv(csv, index=False)
+        path = None
+        if report is not None:
+            from vsikit.report.html import Report
+            from vsikit.report.optimize_plots import sweep_figure
+
+            rep = Report(f"vsikit sweep: {evaluator.name}")
+            sec = rep.section("What-if sweep")
+            sec.table(res.table, float_format="{:.4g}")
+            names = [v.name for v in res.variables]
+            sec.figure(sweep_figure(res.table, names[0], names[1] if len(names) > 1 else None),
+                       "sweep")
+            path = rep.write(report)
+    if as_json:
+        emit_json({"case": str(case), "variables": [v.name for v in res.variables],
+                   "rows": res.table.to_dict(orient="records"),
+                   "report": None if path is None else str(path)})
+        return
+    typer.echo(res.table.to_string(index=False, float_format=lambda v: f"{v:.4g}"))
+    if path is not None:
+        typer.echo(f"report written to {path}")
+
+
+def register(app: typer.Typer) -> None:
+    """Add ``optimize`` and ``sweep`` to ``app``."""
+    app.command("optimize", help=OPTIMIZE_HELP)(optimize)
+    app.command("sweep", help=SWEEP_HELP)(sweep)

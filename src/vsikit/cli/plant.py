@@ -1,0 +1,125 @@
+"""``vsikit plant``: simulate a plant file (steady-state mass balance with recycles)."""
+
+from __future__ import annotations
+
+import tomllib
+from pathlib import Path
+from typing import Annotated, Any
+
+import typer
+
+from vsikit.cli.common import EXIT_NOT_MET, emit_json, user_errors
+from vsikit.errors import InputError
+
+app = typer.Typer(name="plant", help="Plant simulation: flowsheets of feeders, screens, jaw, "
+                  "cone and VSI crushers with recycle loops.", no_args_is_help=True)
+
+RUN_HELP = """Solve a plant file's steady-state mass balance and print the stream table.
+
+Settings from the file can be changed with --set unit.param=value (the unit model's
+parameter names, e.g. vsi.tip_speed_m_s, screen.aperture_mm, split.fraction,
+cone.css_mm). Exit code 3 when the recycle loops do not close.
+
+Examples:
+
+  vsikit plant run examples/plants/vsi_sand_plant.toml
+
+  vsikit plant run examples/plants/vsi_sand_plant.toml --set vsi.tip_speed_m_s=60
+  --set screen.aperture_mm=5.6 --json
+
+  vsikit plant run examples/plants/hard_rock_plant.toml --report out/hard_rock
+"""
+
+CHECK_HELP = """Validate a plant file and list its units, tear streams and settable parameters.
+
+Examples:
+
+  vsikit plant check examples/plants/hard_rock_plant.toml
+
+  vsikit plant check examples/plants/vsi_sand_plant.toml --json
+"""
+
+
+def parse_setting(text: str) -> tuple[str, Any]:
+    """``"unit.param=value"`` -> (key, value); the value is read as TOML (numbers, lists).
+
+    >>> parse_setting("vsi.tip_speed_m_s=65")
+    ('vsi.tip_speed_m_s', 65)
+    >>> parse_setting("screen.apertures_mm=[8, 4]")
+    ('screen.apertures_mm', [8, 4])
+    >>> parse_setting("screen.partition=whiten")
+    ('screen.partition', 'whiten')
+    """
+    key, sep, raw = text.partition("=")
+    key = key.strip()
+    if not sep or "." not in key:
+        raise InputError(f"settings are written unit.param=value, got {text!r}", field="--set")
+    try:
+        value = tomllib.loads(f"v = {raw.strip()}")["v"]
+    except tomllib.TOMLDecodeError:
+        value = raw.strip()
+    return key, value
+
+
+@app.command("run", help=RUN_HELP)
+def run(
+    plant_file: Annotated[Path, typer.Argument(help="Plant file (TOML).")],
+    settings: Annotated[list[str] | None, typer.Option(
+        "--set", help="Change a parameter: unit.param=value (repeatable).")] = None,
+    method: Annotated[str | None, typer.Option(
+        "--method", help="Solver: wegstein or substitution (default: the file's).")] = None,
+    as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
+    report: Annotated[Path | None, typer.Option(
+        "--report", help="Write an HTML report with plots into this folder.")] = None,
+) -> None:
+    """Solve a plant."""
+    from vsikit.plant import load_flowsheet, solve
+
+    with user_errors():
+        fs = load_flowsheet(plant_file)
+        if settings:
+            fs = fs.with_settings(dict(parse_setting(s) for s in settings))
+        if method is not None and method not in ("wegstein", "substitution"):
+            raise InputError("use wegstein or substitution", field="--method")
+        res = solve(fs, method=method)
+        out = res.to_dict()
+        if report is not None:
+            from vsikit.report.demo_plant import write_plant_report
+
+            out["report"] = str(write_plant_report(fs, res, report))
+    if as_json:
+        emit_json(out)
+    else:
+        typer.echo(res.summary_text())
+        if report is not None:
+            typer.echo(f"report written to {out['report']}")
+    if not res.converged:
+        raise typer.Exit(EXIT_NOT_MET)
+
+
+@app.command("check", help=CHECK_HELP)
+def check(
+    plant_file: Annotated[Path, typer.Argument(help="Plant file (TOML).")],
+    as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
+) -> None:
+    """Validate a plant file."""
+    from vsikit.plant import load_flowsheet
+
+    with user_errors():
+        fs = load_flowsheet(plant_file)
+        rs = fs.recycle
+        info = {"plant": fs.name, "valid": True, "grid_sieves_mm": list(fs.grid.sieves_mm),
+                "units": {n: u.type_name for n, u in fs.units.items()},
+                "streams": [c.stream_name for c in fs.connections],
+                "tear_streams": [c.stream_name for c in rs.tears],
+                "calculation_order": list(rs.order), "parameters": fs.settable()}
+    if as_json:
+        emit_json(info)
+        return
+    typer.echo(f"{plant_file}: valid plant '{fs.name}' with {len(fs.units)} units, "
+               f"{len(fs.connections)} streams; grid {fs.grid.describe()}")
+    tears = [c.stream_name for c in rs.tears]
+    typer.echo("tear streams: " + (", ".join(tears) or "none (no recycles)"))
+    typer.echo("calculation order: " + " -> ".join(rs.order))
+    for key, value in fs.settable().items():
+        typer.echo(f"  {key} = {value}")

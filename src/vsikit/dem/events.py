@@ -1,0 +1,373 @@
+"""Collision events: stream the engine's local dumps into one Parquet event table.
+
+The engine's local dumps are snapshots of the contacts active at a dump step. A collision
+is a contact key (particle pair, or mesh and particle) that is new in a dump, i.e. absent
+from the previous one; its first record lags the true first touch by up to ``N - 1`` steps
+for a dump interval of ``N`` steps (the sampling lag: keep ``N`` at or below a quarter of a
+contact's duration, as :class:`~vsikit.dem.case.Case` does). At that first record the
+contact has already slowed the particle; given the contact law, the parser integrates the
+damped Hertz contact backwards from the recorded overlap and speed to the first touch
+(:func:`vsikit.dem.contact.impact_speed_m_s`), which removes the lag from the normal speed.
+The tangential speed is taken as recorded.
+
+Each dump file is parsed once and deleted; the parser keeps only the contact keys of the
+last dump, one size/mass look-up per particle and a bounded buffer of rows, so its memory
+does not grow with the run length. Columns of the table: see :data:`EVENT_SCHEMA`.
+Pair events carry the reduced-mass energy ``0.5 mu v_rel^2`` and the mass-specific energy
+``E / (m1 + m2)``; wall events ``0.5 m v_rel^2`` and ``E / m`` (J/kg).
+"""
+
+from __future__ import annotations
+
+import json
+import re
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
+from numpy.typing import NDArray
+
+from vsikit.dem.contact import impact_speed_m_s
+
+EVENT_SCHEMA = pa.schema([
+    ("time_s", pa.float64()), ("step", pa.int64()), ("kind", pa.string()),
+    ("id1", pa.int64()), ("id2", pa.int64()), ("mesh_id", pa.int32()),
+    ("diameter1_m", pa.float64()), ("diameter2_m", pa.float64()),
+    ("mass1_kg", pa.float64()), ("mass2_kg", pa.float64()),
+    ("normal_speed_m_s", pa.float64()), ("tangential_speed_m_s", pa.float64()),
+    ("normal_energy_j", pa.float64()), ("tangential_energy_j", pa.float64()),
+    ("energy_j", pa.float64()), ("specific_energy_j_kg", pa.float64()),
+    ("x_m", pa.float64()), ("y_m", pa.float64()), ("z_m", pa.float64()),
+    ("radius_m", pa.float64()), ("height_m", pa.float64()),
+])
+
+_DUMP = re.compile(r"^(wall|pair|atoms)\.(\d+)$")
+_ORDER = {"atoms": 0, "wall": 1, "pair": 2}
+
+
+def read_dump(path: str | Path) -> tuple[int, NDArray[np.float64]]:
+    """Step and rows ``(n, ncol)`` of one dump file (local or atoms).
+
+    >>> import tempfile, os
+    >>> p = os.path.join(tempfile.mkdtemp(), "wall.10")
+    >>> _ = open(p, "w").write("ITEM: TIMESTEP\\n10\\nITEM: NUMBER OF ENTRIES\\n1\\n"
+    ...     "ITEM: BOX BOUNDS ff ff ff\\n0 1\\n0 1\\n0 1\\nITEM: ENTRIES a b\\n1.5 2\\n")
+    >>> step, rows = read_dump(p)
+    >>> step, rows.tolist()
+    (10, [[1.5, 2.0]])
+    """
+    text = Path(path).read_text()
+    head, _, body = text.partition("ITEM: ENTRIES" if "ITEM: ENTRIES" in text else "ITEM: ATOMS")
+    lines = head.split("\n")
+    step = int(lines[1])
+    ncol_line, _, data = body.partition("\n")
+    ncol = len(ncol_line.split())
+    values = np.array(data.split(), dtype=np.float64)
+    if ncol == 0 or values.size == 0:
+        return step, np.empty((0, max(ncol, 1)))
+    return step, values.reshape(-1, ncol)
+
+
+def _first_new(keys: NDArray[np.int64], prev: NDArray[np.int64]) -> NDArray[np.intp]:
+    """Row indices of the first record of each key absent from ``prev`` (sorted)."""
+    uniq, first = np.unique(keys, return_index=True)
+    new = ~np.isin(uniq, prev, assume_unique=True)
+    return np.sort(first[new])
+
+
+class EventParser:
+    """Turns dump files into event rows; see the module docstring.
+
+    Parameters
+    ----------
+    run_dir:
+        The run folder (dumps are read from ``run_dir/dumps``).
+    mesh_kinds:
+        Event kind of each mesh id, e.g. ``{0: "particle-rotor", 1: "particle-bed"}``.
+    time_step_s:
+        The run's time step (for event times).
+    snapshot_every:
+        Keep the contact keys at these steps (the restart steps) so a resumed run does not
+        count ongoing contacts twice.
+    part:
+        Number of this parser's part file under ``events/``.
+    contact:
+        ``(youngs_modulus_pa, poisson_ratio, restitution, lag_s)`` for the lag correction
+        (``lag_s``: the dump interval in seconds); None: no correction.
+    exit_radius_m:
+        Record each particle's velocity at the first atoms dump beyond this radius (its
+        exit from the rotor); None: not recorded.
+    """
+
+    def __init__(self, run_dir: str | Path, mesh_kinds: dict[int, str], time_step_s: float,
+                 snapshot_every: int = 0, part: int = 0, flush_rows: int = 50_000,
+                 contact: tuple[float, float, float, float] | None = None,
+                 exit_radius_m: float | None = None) -> None:
+        self.run_dir = Path(run_dir)
+        self.contact = contact
+        self.exit_radius_m = exit_radius_m
+        self.mesh_kinds = mesh_kinds
+        self.dt = time_step_s
+        self.snapshot_every = snapshot_every
+        self.flush_rows = flush_rows
+        (self.run_dir / "events").mkdir(exist_ok=True)
+        self.part_path = self.run_dir / "events" / f"part-{part:05d}.parquet"
+        self._writer: pq.ParquetWriter | None = None
+        self._buffer: list[pa.Table] = []
+        self._buffered = 0
+        self._pending: list[dict[str, NDArray]] = []
+        self._raw: list[dict[str, NDArray]] = []
+        self._raw_rows = 0
+        self.prev_wall = np.empty(0, dtype=np.int64)
+        self.prev_pair = np.empty(0, dtype=np.int64)
+        self.snapshots: dict[int, tuple[list[int], list[int]]] = {}
+        self.radius = np.full(1024, np.nan)
+        self.mass = np.full(1024, np.nan)
+        self.first_seen = np.full(1024, np.nan)
+        self.last_seen = np.full(1024, np.nan)
+        self.exit = np.full((1024, 4), np.nan)  # time, |v|, radial, tangential
+        self.final_atoms: NDArray[np.float64] | None = None
+        self.final_step = -1
+        self.n_events = 0
+        self.n_dumps = 0
+        self.n_records = 0
+
+    # -- particles ------------------------------------------------------------------------
+    def _grow(self, max_id: int) -> None:
+        if max_id < self.radius.size:
+            return
+        size = max(max_id + 1, 2 * self.radius.size)
+        for name in ("radius", "mass", "first_seen", "last_seen"):
+            old = getattr(self, name)
+            new = np.full(size, np.nan)
+            new[: old.size] = old
+            setattr(self, name, new)
+        old_exit = self.exit
+        self.exit = np.full((size, 4), np.nan)
+        self.exit[: old_exit.shape[0]] = old_exit
+
+    def load_particles(self, frame: pd.DataFrame) -> None:
+        """Seed the particle look-up (on resume) from a ``particles.parquet`` frame."""
+        if frame.empty:
+            return
+        ids = frame["id"].to_numpy(dtype=np.int64)
+        self._grow(int(ids.max()))
+        self.radius[ids] = frame["diameter_m"].to_numpy() / 2.0
+        self.mass[ids] = frame["mass_kg"].to_numpy()
+        self.first_seen[ids] = frame["first_seen_s"].to_numpy()
+        self.last_seen[ids] = frame["last_seen_s"].to_numpy()
+        if "exit_time_s" in frame:
+            self.exit[ids] = frame[["exit_time_s", "exit_speed_m_s", "exit_radial_m_s",
+                                    "exit_tangential_m_s"]].to_numpy()
+
+    def _atoms(self, step: int, rows: NDArray[np.float64]) -> None:
+        # columns: id type x y z vx vy vz radius mass
+        self.final_atoms, self.final_step = rows, step
+        if rows.size == 0:
+            return
+        ids = rows[:, 0].astype(np.int64)
+        self._grow(int(ids.max()))
+        t = step * self.dt
+        self.radius[ids] = rows[:, 8]
+        self.mass[ids] = rows[:, 9]
+        fresh = np.isnan(self.first_seen[ids])
+        self.first_seen[ids[fresh]] = t
+        self.last_seen[ids] = t
+        if self.exit_radius_m is not None:
+            rad = np.hypot(rows[:, 2], rows[:, 3])
+            out = (rad > self.exit_radius_m) & np.isnan(self.exit[ids, 0])
+            if out.any():
+                o = rows[out]
+                ux, uy = o[:, 2] / rad[out], o[:, 3] / rad[out]
+                self.exit[ids[out]] = np.column_stack([
+                    np.full(len(o), t), np.linalg.norm(o[:, 5:8], axis=1),
+                    o[:, 5] * ux + o[:, 6] * uy, -o[:, 5] * uy + o[:, 6] * ux])
+
+    # -- contacts -------------------------------------------------------------------------
+    def _wall(self, step: int, rows: NDArray[np.float64]) -> None:
+        if rows.size == 0:
+            self.prev_wall = np.empty(0, dtype=np.int64)
+            return
+        mesh = rows[:, 12].astype(np.int64)
+        pid = rows[:, 14].astype(np.int64)
+        keys = mesh * 1_000_000_000 + pid
+        idx = _first_new(keys, self.prev_wall)
+        self.prev_wall = np.unique(keys)
+        if idx.size == 0:
+            return
+        r = rows[idx]
+        normal = r[:, 3:6] - r[:, 0:3]
+        normal /= np.maximum(np.linalg.norm(normal, axis=1, keepdims=True), 1e-300)
+        self._emit({"step": np.full(idx.size, step), "mesh": mesh[idx], "id1": pid[idx],
+                    "id2": np.full(idx.size, -1), "vrel": r[:, 9:12] - r[:, 6:9],
+                    "normal": normal, "pos": r[:, 0:3], "delta": r[:, 18]})
+
+    def _pair(self, step: int, rows: NDArray[np.float64]) -> None:
+        if rows.size == 0:
+            self.prev_pair = np.empty(0, dtype=np.int64)
+            return
+        a = rows[:, 12].astype(np.int64)
+        b = rows[:, 13].astype(np.int64)
+        lo, hi = np.minimum(a, b), np.maximum(a, b)
+        keys = lo * 1_000_000_000 + hi
+        idx = _first_new(keys, self.prev_pair)
+        self.prev_pair = np.unique(keys)
+        if idx.size == 0:
+            return
+        r = rows[idx]
+        normal = r[:, 0:3] - r[:, 3:6]
+        dist = np.maximum(np.linalg.norm(normal, axis=1, keepdims=True), 1e-300)
+        normal /= dist
+        self._emit({"step": np.full(idx.size, step), "mesh": np.full(idx.size, -1),
+                    "id1": a[idx], "id2": b[idx], "vrel": r[:, 6:9] - r[:, 9:12],
+                    "normal": normal, "pos": 0.5 * (r[:, 0:3] + r[:, 3:6]),
+                    "_weights": dist[:, 0], "delta": r[:, 18]})
+
+    def _emit(self, block: dict[str, NDArray]) -> None:
+        if "_weights" not in block:
+            block["_weights"] = np.full(len(block["step"]), np.nan)
+        self._raw.append(block)
+        self._raw_rows += len(block["step"])
+        if self._raw_rows >= self.flush_rows:
+            self._drain()
+
+    def _drain(self, force: bool = False) -> None:
+        """Turn the collected raw contacts into event rows (batched: one vectorised pass)."""
+        blocks = self._raw + self._pending
+        self._raw, self._raw_rows, self._pending = [], 0, []
+        if not blocks:
+            return
+        block = {k: np.concatenate([b[k] for b in blocks]) for k in blocks[0]}
+        ids = np.concatenate([block["id1"], block["id2"][block["id2"] >= 0]])
+        self._grow(int(ids.max()))
+        pair = block["id2"] >= 0
+        known = ~np.isnan(self.mass[block["id1"]])
+        known &= ~pair | ~np.isnan(self.mass[np.where(pair, block["id2"], 0)])
+        if not force and not known.all():
+            self._pending.append({k: v[~known] for k, v in block.items()})
+            block = {k: v[known] for k, v in block.items()}
+        if len(block["step"]):
+            self._append(self._table(block))
+
+    def _table(self, b: dict[str, NDArray]) -> pa.Table:
+        pair = b["id2"] >= 0
+        m1 = self.mass[b["id1"]]
+        m2 = np.where(pair, self.mass[np.where(pair, b["id2"], 0)], np.nan)
+        d1 = 2 * self.radius[b["id1"]]
+        d2 = np.where(pair, 2 * self.radius[np.where(pair, b["id2"], 0)], np.nan)
+        # pair: contact point on the line of centres (``_weights`` = centre distance)
+        shift = np.where(pair, 0.5 * b["_weights"] - self.radius[b["id1"]], 0.0)
+        b["pos"] = b["pos"] + np.nan_to_num(shift)[:, None] * b["normal"]
+        mu = np.where(pair, m1 * m2 / (m1 + np.nan_to_num(m2)), m1)
+        total = np.where(pair, m1 + np.nan_to_num(m2), m1)
+        vn_signed = np.einsum("ij,ij->i", b["vrel"], b["normal"])
+        vt = np.linalg.norm(b["vrel"] - vn_signed[:, None] * b["normal"], axis=1)
+        vn = np.abs(vn_signed)
+        if self.contact is not None:
+            r1 = self.radius[b["id1"]]
+            r2 = np.where(pair, self.radius[np.where(pair, b["id2"], 0)], np.inf)
+            r_star = np.where(pair, r1 * r2 / (r1 + np.where(pair, r2, 1.0)), r1)
+            e_mod, nu, rest, lag_s = self.contact
+            ok = np.isfinite(mu) & np.isfinite(r_star)
+            if ok.any():
+                vn = vn.copy()
+                vn[ok] = np.abs(impact_speed_m_s(-vn_signed[ok], b["delta"][ok], mu[ok],
+                                                 r_star[ok], e_mod, nu, rest, lag_s))
+        en, et = 0.5 * mu * vn**2, 0.5 * mu * vt**2
+        top = max(int(b["mesh"].max(initial=0)), max(self.mesh_kinds, default=0))
+        kinds = np.array(["particle-particle"] + [self.mesh_kinds.get(i, "particle-wall")
+                                                  for i in range(top + 1)], dtype=object)
+        kind = kinds[np.where(pair, 0, b["mesh"] + 1)]
+        pos = b["pos"]
+        self.n_events += len(vn)
+        return pa.table({
+            "time_s": b["step"] * self.dt, "step": b["step"].astype(np.int64),
+            "kind": kind.tolist(), "id1": b["id1"].astype(np.int64),
+            "id2": b["id2"].astype(np.int64), "mesh_id": b["mesh"].astype(np.int32),
+            "diameter1_m": d1, "diameter2_m": d2, "mass1_kg": m1, "mass2_kg": m2,
+            "normal_speed_m_s": vn, "tangential_speed_m_s": vt, "normal_energy_j": en,
+            "tangential_energy_j": et, "energy_j": en + et,
+            "specific_energy_j_kg": (en + et) / total, "x_m": pos[:, 0], "y_m": pos[:, 1],
+            "z_m": pos[:, 2], "radius_m": np.hypot(pos[:, 0], pos[:, 1]), "height_m": pos[:, 2],
+        }, schema=EVENT_SCHEMA)
+
+    def _append(self, table: pa.Table) -> None:
+        self._buffer.append(table)
+        self._buffered += table.num_rows
+        if self._buffered >= self.flush_rows:
+            self._flush()
+
+    def _flush(self) -> None:
+        if not self._buffer:
+            return
+        if self._writer is None:
+            self._writer = pq.ParquetWriter(self.part_path, EVENT_SCHEMA)
+        self._writer.write_table(pa.concat_tables(self._buffer))
+        self._buffer, self._buffered = [], 0
+
+    # -- files ----------------------------------------------------------------------------
+    def process(self, final: bool = False) -> int:
+        """Parse and delete every complete dump (all of them when ``final``); return count.
+
+        While the engine runs, the newest dump step may still be being written, so only
+        steps below it are taken.
+        """
+        dump_dir = self.run_dir / "dumps"
+        found = []
+        for p in dump_dir.iterdir() if dump_dir.is_dir() else ():
+            m = _DUMP.match(p.name)
+            if m:
+                found.append((int(m.group(2)), _ORDER[m.group(1)], m.group(1), p))
+        if not found:
+            return 0
+        newest = max(f[0] for f in found)
+        found.sort()
+        count = 0
+        for step, _, kind, path in found:
+            if step >= newest and not final:
+                break
+            _, rows = read_dump(path)
+            self.n_records += len(rows)
+            getattr(self, f"_{kind}")(step, rows)
+            if kind == "pair" and self.snapshot_every and step % self.snapshot_every == 0:
+                self.snapshots[step] = (self.prev_wall.tolist(), self.prev_pair.tolist())
+                for old in sorted(self.snapshots)[:-2]:
+                    del self.snapshots[old]
+            path.unlink()
+            count += 1
+        self._drain()
+        self.n_dumps += count
+        return count
+
+    def restore(self, snapshot: tuple[list[int], list[int]]) -> None:
+        """Contact keys active at the restart step (from :meth:`state`)."""
+        self.prev_wall = np.asarray(snapshot[0], dtype=np.int64)
+        self.prev_pair = np.asarray(snapshot[1], dtype=np.int64)
+
+    def close(self) -> None:
+        """Write the last rows, the per-particle table and the final particle snapshot."""
+        self._drain(force=True)  # ids never seen in an atoms dump keep unknown sizes (NaN)
+        self._flush()
+        if self._writer is not None:
+            self._writer.close()
+            self._writer = None
+        ids = np.flatnonzero(~np.isnan(self.radius))
+        pd.DataFrame({"id": ids, "diameter_m": 2 * self.radius[ids], "mass_kg": self.mass[ids],
+                      "first_seen_s": self.first_seen[ids], "last_seen_s": self.last_seen[ids],
+                      "exit_time_s": self.exit[ids, 0], "exit_speed_m_s": self.exit[ids, 1],
+                      "exit_radial_m_s": self.exit[ids, 2],
+                      "exit_tangential_m_s": self.exit[ids, 3]}
+                     ).to_parquet(self.run_dir / "particles.parquet", index=False)
+        if self.final_atoms is not None:
+            cols = ["id", "type", "x", "y", "z", "vx", "vy", "vz", "radius", "mass"]
+            frame = pd.DataFrame(self.final_atoms, columns=cols)
+            frame.attrs["step"] = self.final_step
+            frame.to_parquet(self.run_dir / "final_particles.parquet", index=False)
+            (self.run_dir / "final_particles.json").write_text(json.dumps(
+                {"step": self.final_step, "time_s": self.final_step * self.dt}))
+
+    def state(self) -> dict[str, object]:
+        """Snapshots of contact keys at restart steps, for a resumed run."""
+        return {str(k): v for k, v in self.snapshots.items()}

@@ -1,0 +1,178 @@
+"""LIGGGHTS input scripts for a case: Hertz-Mindlin contacts, meshes, feed, dumps, restarts.
+
+The script writes three kinds of dump into ``dumps/``, one file per dump step (so each can be
+parsed and deleted while the run goes on): ``wall.<step>`` and ``pair.<step>`` (local dumps
+of every active contact, every :attr:`~vsikit.dem.case.Case.dump_every` steps, at most a
+quarter of the shortest contact's duration) and ``atoms.<step>`` (id, position, velocity,
+radius and mass of every particle). Restart files are ``restart.<step>``.
+
+Examples
+--------
+>>> from vsikit.dem.case import Case
+>>> from vsikit.dem.geometry import case_meshes
+>>> case = Case()
+>>> text = input_script(case, case_meshes(case))
+>>> "pair_style gran model hertz tangential history" in text, "atom_modify map array" in text
+(True, True)
+"""
+
+from __future__ import annotations
+
+import math
+
+from vsikit.dem.case import Case
+from vsikit.dem.geometry import Mesh, domain_bounds_m
+
+#: Primes above 10 000, as the engine's random seeds require.
+_PRIMES = (15485863, 15485867, 32452843, 32452867, 49979687, 49979693, 67867967, 67867979,
+           86028121, 86028157, 104395301, 104395303, 122949823, 122949829, 141650939,
+           141650963, 160481183, 160481219, 179424673, 179424691)
+
+#: Columns of the wall and pair local computes, in order (19 each).
+LOCAL_COLUMNS = 19
+
+
+def _seed(case: Case, k: int) -> int:
+    return _PRIMES[(case.run.seed * 3 + k) % len(_PRIMES)]
+
+
+def _pairs(value: float) -> str:
+    return " ".join([f"{value:g}"] * 4)
+
+
+def header_lines(case: Case, restart_file: str | None) -> list[str]:
+    """Atom style, box (or restart), contact model, materials and time step."""
+    c = case.contact
+    xlo, xhi, ylo, yhi, zlo, zhi = domain_bounds_m(case)
+    lines = [
+        f"# vsikit DEM case '{case.name}', stage {case.stage}, tip speed "
+        f"{case.run.tip_speed_m_s:g} m/s",
+        f"# time step {case.time_step_s:.4g} s; stability limit {case.stable_time_step_s:.4g} s "
+        "= min(0.2 Rayleigh time, Hertz contact time / 10)",
+        f"# Young's modulus {c.youngs_modulus_pa:.3g} Pa"
+        + (f" (softened from {c.real_youngs_modulus_pa:.3g} Pa)" if c.softened else ""),
+        "atom_style granular", "atom_modify map array", "boundary f f f", "newton off",
+        "communicate single vel yes", "units si",
+    ]
+    if c.youngs_modulus_pa > 1e9:
+        lines.append("hard_particles yes")
+    if restart_file is None:
+        lines += [f"region domain block {xlo:g} {xhi:g} {ylo:g} {yhi:g} {zlo:g} {zhi:g} "
+                  "units box", "create_box 2 domain"]
+    else:
+        lines.append(f"read_restart {restart_file}")
+    lines += [
+        f"neighbor {case.min_radius_m:g} bin", "neigh_modify delay 0",
+        f"fix m1 all property/global youngsModulus peratomtype {c.youngs_modulus_pa:g} "
+        f"{c.youngs_modulus_pa:g}",
+        f"fix m2 all property/global poissonsRatio peratomtype {c.poisson_ratio:g} "
+        f"{c.poisson_ratio:g}",
+        f"fix m3 all property/global coefficientRestitution peratomtypepair 2 "
+        f"{_pairs(c.restitution)}",
+        f"fix m4 all property/global coefficientFriction peratomtypepair 2 {_pairs(c.friction)}",
+        f"fix m5 all property/global coefficientRollingFriction peratomtypepair 2 "
+        f"{_pairs(c.rolling_friction)}",
+        "pair_style gran model hertz tangential history rolling_friction cdt",
+        "pair_coeff * *",
+        f"timestep {case.time_step_s:.6g}",
+        "fix gravi all gravity 9.81 vector 0.0 0.0 -1.0",
+    ]
+    return lines
+
+
+def mesh_lines(case: Case, meshes: list[Mesh]) -> list[str]:
+    """Mesh fixes, one granular wall over all meshes, and the spinning rotor."""
+    lines = [f"fix m_{m.name} all mesh/surface file {m.name}.stl type {m.material_type}"
+             for m in meshes]
+    names = " ".join(f"m_{m.name}" for m in meshes)
+    lines.append("fix walls all wall/gran model hertz tangential history rolling_friction cdt "
+                 f"mesh n_meshes {len(meshes)} meshes {names}")
+    period = 2 * math.pi / case.omega_rad_s
+    lines.append(f"fix spin all move/mesh mesh m_rotor rotate origin 0. 0. 0. axis 0. 0. 1. "
+                 f"period {period:.9g}")
+    return lines
+
+
+def feed_lines(case: Case) -> list[str]:
+    """Particle templates by size class and a stream inserted in the feed tube."""
+    p = case.particles
+    lines = []
+    names = []
+    for k, s in enumerate(p.sizes):
+        lines.append(f"fix pts{k} all particletemplate/sphere {_seed(case, k)} atom_type 1 "
+                     f"density constant {p.density_kg_m3:g} radius constant "
+                     f"{s.diameter_mm / 2000.0:g}")
+        names.append(f"pts{k} {s.mass_fraction:g}")
+    lines.append(f"fix pdd all particledistribution/discrete {_seed(case, 10)} {len(p.sizes)} "
+                 + " ".join(names))
+    ft = case.feed_tube
+    r_max = max(p.diameters_m) / 2.0
+    z0 = case.rotor.height_m + ft.gap_m + 2 * r_max
+    z1 = case.rotor.height_m + ft.gap_m + ft.length_m - 2 * r_max
+    lines.append(f"region feed cylinder z 0.0 0.0 {ft.radius_m - 1.5 * r_max:g} {z0:g} {z1:g} "
+                 "units box")
+    every = max(1, round(1e-3 / case.time_step_s))
+    lines.append(f"fix ins all insert/rate/region seed {_seed(case, 11)} distributiontemplate pdd "
+                 f"nparticles {p.count} massrate {p.feed_rate_kg_s:g} insert_every {every} "
+                 f"overlapcheck yes vel constant 0.0 0.0 {-p.feed_speed_m_s:g} region feed")
+    return lines
+
+
+def output_lines(case: Case) -> list[str]:
+    """Integration, local and atom dumps, thermo output and restart files."""
+    wall = " ".join(f"c_wl[{i}]" for i in range(1, LOCAL_COLUMNS + 1))
+    pair = " ".join(f"c_pl[{i}]" for i in range(1, LOCAL_COLUMNS + 1))
+    n = case.dump_every
+    return [
+        "fix integr all nve/sphere",
+        "compute wl all wall/gran/local pos vel id force delta",
+        "compute pl all pair/gran/local pos vel id force delta",
+        f"dump dw all local {n} dumps/wall.* {wall}",
+        f"dump dp all local {n} dumps/pair.* {pair}",
+        f"dump da all custom {case.every(case.run.atom_dump_interval_s)} dumps/atoms.* id type "
+        "x y z vx vy vz radius mass",
+        "thermo_style custom step atoms cpu",
+        f"thermo {case.every(case.run.thermo_interval_s)}",
+        "thermo_modify lost ignore norm no flush yes",
+        f"restart {case.every(case.run.restart_interval_s)} restart.*",
+    ]
+
+
+def channel_release_lines(case: Case) -> list[str]:
+    """Channel stage: release single particles at r0, co-rotating with the channel, in turn."""
+    p = case.particles
+    dt = case.time_step_s
+    steps_between = max(1, round(p.release_interval_s / dt))
+    lines = []
+    done = 0
+    for i in range(p.count):
+        step = i * steps_between
+        angle = case.omega_rad_s * step * dt
+        d = p.diameters_m[i % len(p.diameters_m)]
+        r0 = p.start_radius_m
+        x, y, z = r0 * math.cos(angle), r0 * math.sin(angle), d / 2 * 1.05
+        w = case.omega_rad_s
+        lines += [f"create_atoms 1 single {x:.9g} {y:.9g} {z:.9g} units box",
+                  f"set atom {i + 1} diameter {d:g} density {p.density_kg_m3:g}",
+                  f"group g{i + 1} id {i + 1}",
+                  f"velocity g{i + 1} set {-w * y:.9g} {w * x:.9g} 0.0 units box"]
+        if i + 1 < p.count:
+            lines.append(f"run {steps_between}")
+            done += steps_between
+    lines.append(f"run {max(case.n_steps - done, 1)}")
+    return lines
+
+
+def input_script(case: Case, meshes: list[Mesh], restart_file: str | None = None) -> str:
+    """The whole input script; ``restart_file`` given: resume from it up to the last step."""
+    lines = header_lines(case, restart_file) + mesh_lines(case, meshes)
+    if case.stage != "channel":
+        lines += feed_lines(case)
+    lines += output_lines(case)
+    if case.stage == "channel":
+        lines += channel_release_lines(case)
+    elif restart_file is None:
+        lines.append(f"run {case.n_steps}")
+    else:
+        lines.append(f"run {case.n_steps} upto")
+    return "\n".join(lines) + "\n"

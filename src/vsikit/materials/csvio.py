@@ -1,0 +1,178 @@
+"""CSV import and export of rock records.
+
+One record per row, header on row 1. Columns (only the first five are required):
+
+``name, rock_type, f_mat, e0_min, alpha`` then ``site, location, top_size_mm, feed_source,
+beta1, beta2, beta3, beta4, provenance, data_source, fit_rms_pct, notes``.
+
+An export also writes ``id`` and ``created_at``; an import ignores ``id`` (the database
+numbers its rows) and keeps ``created_at`` when it is filled in (ISO 8601, UTC when no zone).
+Commas or semicolons separate the values; the file is UTF-8 (a BOM is fine).
+
+Examples
+--------
+>>> import tempfile, pathlib
+>>> path = pathlib.Path(tempfile.mkdtemp()) / "rocks.csv"
+>>> _ = path.write_text("name,rock_type,f_mat,e0_min,alpha\\nA,granite,1.2,17,0.88\\n")
+>>> [r.name for r in read_rocks_csv(path)]
+['A']
+>>> _ = path.write_text("name,rock_type,f_mat,e0_min,alpha\\nA,granite,1.2,seventeen,0.88\\n")
+>>> read_rocks_csv(path)
+Traceback (most recent call last):
+...
+vsikit.errors.InputError: ...rocks.csv, row 2, field 'e0_min': not a number: 'seventeen'
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+from collections.abc import Iterable
+from datetime import UTC, datetime
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from vsikit.breakage import DEFAULT_BETA
+from vsikit.errors import InputError
+from vsikit.materials.record import RockRecord
+
+if TYPE_CHECKING:
+    from vsikit.materials.database import MaterialDatabase
+
+REQUIRED = ("name", "rock_type", "f_mat", "e0_min", "alpha")
+OPTIONAL = ("site", "location", "top_size_mm", "feed_source", "beta1", "beta2", "beta3",
+            "beta4", "provenance", "data_source", "fit_rms_pct", "notes")
+#: Column order of an export.
+EXPORT_COLUMNS = ("id", *REQUIRED, *OPTIONAL, "created_at")
+_NUMBERS = ("f_mat", "e0_min", "alpha", "top_size_mm", "beta1", "beta2", "beta3", "beta4",
+            "fit_rms_pct")
+
+
+def _number(text: str, field: str, where: dict[str, Any]) -> float | None:
+    t = text.strip()
+    if t == "":
+        if field in REQUIRED:
+            raise InputError("missing value", field=field, **where)
+        return None
+    try:
+        v = float(t)
+    except ValueError:
+        raise InputError(f"not a number: {t!r}", field=field, **where) from None
+    if not math.isfinite(v):
+        raise InputError(f"must be a finite number, got {t!r}", field=field, **where)
+    return v
+
+
+def _when(text: str, where: dict[str, Any]) -> datetime | None:
+    t = text.strip()
+    if not t:
+        return None
+    try:
+        when = datetime.fromisoformat(t)
+    except ValueError:
+        raise InputError(f"not an ISO 8601 time: {t!r}", field="created_at", **where) from None
+    return when if when.tzinfo is not None else when.replace(tzinfo=UTC)
+
+
+def _record(row: dict[str, str], where: dict[str, Any]) -> RockRecord:
+    nums = {k: _number(row[k], k, where) for k in _NUMBERS if k in row}
+    beta = list(DEFAULT_BETA)
+    for i in range(4):
+        v = nums.get(f"beta{i + 1}")
+        if v is not None:
+            beta[i] = v
+    kw: dict[str, Any] = {k: row[k] for k in ("name", "rock_type", "site", "location",
+                                             "feed_source", "data_source", "notes") if k in row}
+    if row.get("provenance", "").strip():
+        kw["provenance"] = row["provenance"]
+    kw.update({k: nums.get(k) for k in ("f_mat", "e0_min", "alpha", "top_size_mm",
+                                        "fit_rms_pct")})
+    kw["beta"] = (beta[0], beta[1], beta[2], beta[3])
+    try:
+        return RockRecord(**kw, created_at=_when(row.get("created_at", ""), where))
+    except InputError as exc:
+        raise InputError(exc.message, field=exc.field, **where) from None
+
+
+def read_rocks_csv(path: str | Path) -> list[RockRecord]:
+    """Read and check every row; the first bad one raises an error naming row and field."""
+    return [rec for _, rec in _read_rows(Path(path))]
+
+
+def _read_rows(p: Path) -> list[tuple[int, RockRecord]]:
+    """(spreadsheet row number, record) of every non-blank data row."""
+    try:
+        text = p.read_text(encoding="utf-8-sig")
+    except FileNotFoundError:
+        raise InputError("file not found", file=str(p)) from None
+    except UnicodeDecodeError:
+        raise InputError("not UTF-8 text", file=str(p)) from None
+    first = text.split("\n", 1)[0]
+    if not first.strip():
+        raise InputError("empty file; expected a header row", file=str(p), row=1)
+    delimiter = ";" if ";" in first and "," not in first else ","
+    reader = csv.reader(io.StringIO(text, newline=""), delimiter=delimiter)
+    header = [h.strip() for h in next(reader)]
+    known = set(EXPORT_COLUMNS)
+    for h in header:
+        if h not in known:
+            raise InputError(f"unknown column; expected some of {', '.join(EXPORT_COLUMNS)}",
+                             file=str(p), row=1, field=h)
+    missing = [c for c in REQUIRED if c not in header]
+    if missing:
+        raise InputError(f"missing column(s) {', '.join(missing)}", file=str(p), row=1,
+                         field=missing[0])
+    out = []
+    names: dict[str, int] = {}
+    for n, cells in enumerate(reader, start=2):
+        if not any(c.strip() for c in cells):
+            continue
+        where: dict[str, Any] = {"file": str(p), "row": n}
+        if len(cells) != len(header):
+            raise InputError(f"{len(cells)} values for {len(header)} columns", **where)
+        rec = _record(dict(zip(header, cells, strict=True)), where)
+        if rec.name in names:
+            raise InputError(f"name {rec.name!r} repeats row {names[rec.name]}", field="name",
+                             **where)
+        names[rec.name] = n
+        out.append((n, rec))
+    return out
+
+
+def import_rocks_csv(db: MaterialDatabase, path: str | Path, *,
+                     replace: bool = False) -> list[int]:
+    """Import every row of ``path`` in one transaction (all or nothing); return the new ids.
+
+    A bad value, a repeated name or a name already in the database (unless ``replace``)
+    raises :class:`~vsikit.errors.InputError` naming the file, row and field, and imports
+    nothing.
+    """
+    from vsikit.materials.database import RecordConflict
+
+    p = Path(path)
+    rows = _read_rows(p)
+    if not rows:
+        raise InputError("no data rows", file=str(p), row=2)
+    try:
+        return db.add_many([rec for _, rec in rows], replace=replace)
+    except RecordConflict as exc:
+        raise InputError(exc.message, file=str(p), row=rows[exc.index][0],
+                         field=exc.field) from None
+
+
+def write_rocks_csv(records: Iterable[RockRecord], path: str | Path) -> Path:
+    """Write records as CSV (columns :data:`EXPORT_COLUMNS`); return the path."""
+    p = Path(path)
+    if p.parent != Path(""):
+        p.parent.mkdir(parents=True, exist_ok=True)
+    with p.open("w", newline="", encoding="utf-8") as fh:
+        w = csv.writer(fh)
+        w.writerow(EXPORT_COLUMNS)
+        for rec in records:
+            d = rec.as_dict()
+            b = d.pop("beta")
+            d.update({f"beta{i + 1}": b[i] for i in range(4)})
+            w.writerow(["" if d[c] is None else (repr(d[c]) if isinstance(d[c], float) else d[c])
+                        for c in EXPORT_COLUMNS])
+    return p

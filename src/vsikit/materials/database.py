@@ -1,0 +1,239 @@
+"""The material database: rocks of known breakage parameters, stored with SQLAlchemy.
+
+Examples
+--------
+>>> db = MaterialDatabase.open("sqlite://")          # in memory; seeded with Table 3
+>>> len(db.list()), db.get("Granite, Källered (16 mm)").params.f_mat
+(19, 1.36)
+>>> [r.site for r in db.find("GRANITE", top_size_mm=11.2)]
+['Tierp', 'Gävle', 'Gävle']
+>>> rid = db.add(RockRecord(name="Example granite", rock_type="granite", f_mat=1.2,
+...                         e0_min=17.0, alpha=0.88, top_size_mm=16.0))
+>>> db.get(rid).name, db.get(str(rid)).provenance
+('Example granite', 'calibrated')
+>>> db.close()
+"""
+
+from __future__ import annotations
+
+import builtins
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from types import TracebackType
+from typing import TypeVar
+
+from sqlalchemy import Engine, select
+from sqlalchemy.exc import IntegrityError, SQLAlchemyError
+from sqlalchemy.orm import Session
+
+from vsikit.errors import InputError
+from vsikit.materials.engine import (
+    DEFAULT_BUSY_TIMEOUT_S,
+    DatabaseError,
+    database_url,
+    make_engine,
+    run_write,
+    safe_url,
+)
+from vsikit.materials.migrations import ensure_schema
+from vsikit.materials.record import RockRecord
+from vsikit.materials.schema import RockRow, row_values, to_record
+
+T = TypeVar("T")
+
+#: Relative top-size tolerance of :meth:`MaterialDatabase.find` (0.25: within a factor 1.25).
+DEFAULT_SIZE_TOLERANCE = 0.25
+
+
+class RecordConflict(InputError):
+    """A record's name is taken; ``index`` is its position in the batch being written."""
+
+    def __init__(self, message: str, *, index: int, field: str | None = "name") -> None:
+        self.index = index
+        super().__init__(message, field=field)
+
+
+class MaterialDatabase:
+    """Rock records in an SQLite file (default) or any SQLAlchemy database.
+
+    Open it with :meth:`open`; every write is one transaction, so a failed write changes
+    nothing, and several processes may write to one SQLite file at once.
+    """
+
+    def __init__(self, engine: Engine, schema_version: int) -> None:
+        self._engine = engine
+        self.schema_version = schema_version
+
+    @classmethod
+    def open(cls, url: str | Path | None = None, *, seed: bool = True,
+             busy_timeout_s: float = DEFAULT_BUSY_TIMEOUT_S) -> MaterialDatabase:
+        """Open (create, migrate and on first use seed) the database.
+
+        Parameters
+        ----------
+        url:
+            An SQLAlchemy URL (``sqlite:///file.sqlite``, ``postgresql://...``) or an SQLite
+            file path; ``None`` takes ``$VSIKIT_DB``, else
+            ``platformdirs.user_data_dir("vsikit")/materials.sqlite``.
+        seed:
+            Fill a new database with the 19 published rows of the thesis's Table 3.
+        busy_timeout_s:
+            How long a writer waits for another process's transaction (SQLite).
+        """
+        full = database_url(url)
+        engine = make_engine(full, busy_timeout_s)
+        try:
+            version = ensure_schema(engine, seed=seed)
+        except DatabaseError:
+            engine.dispose()
+            raise
+        except SQLAlchemyError as exc:
+            engine.dispose()
+            raise DatabaseError(f"{safe_url(full)}: {getattr(exc, 'orig', exc)}") from exc
+        return cls(engine, version)
+
+    @property
+    def url(self) -> str:
+        """The database URL, password hidden."""
+        return safe_url(str(self._engine.url))
+
+    @property
+    def engine(self) -> Engine:
+        """The SQLAlchemy engine (for tools that need raw access)."""
+        return self._engine
+
+    def close(self) -> None:
+        """Release the connections."""
+        self._engine.dispose()
+
+    def __enter__(self) -> MaterialDatabase:
+        return self
+
+    def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
+                 tb: TracebackType | None) -> None:
+        self.close()
+
+    # -- reading -------------------------------------------------------------------------
+    def list(self) -> list[RockRecord]:
+        """Every record, in the order they were added."""
+        try:
+            with Session(self._engine) as session:
+                rows = session.scalars(select(RockRow).order_by(RockRow.id)).all()
+                return [to_record(r) for r in rows]
+        except SQLAlchemyError as exc:
+            raise DatabaseError(f"{self.url}: {getattr(exc, 'orig', exc)}") from exc
+
+    def get(self, name_or_id: str | int) -> RockRecord:
+        """The record with this name (exact, else case-insensitive) or id.
+
+        Raises :class:`~vsikit.errors.InputError` naming the key when there is none.
+        """
+        records = self.list()
+        if isinstance(name_or_id, int) and not isinstance(name_or_id, bool):
+            hits = [r for r in records if r.id == name_or_id]
+        else:
+            key = str(name_or_id).strip()
+            hits = [r for r in records if r.name == key]
+            if not hits and key.isdigit():
+                hits = [r for r in records if r.id == int(key)]
+            if not hits:
+                hits = [r for r in records if r.name.casefold() == key.casefold()]
+        if len(hits) != 1:
+            raise InputError(f"no rock named or numbered {str(name_or_id)!r} in {self.url} "
+                             "('vsikit materials list' shows them)", field="material")
+        return hits[0]
+
+    def find(self, rock_type: str, top_size_mm: float | None = None, *,
+             size_tolerance: float = DEFAULT_SIZE_TOLERANCE) -> builtins.list[RockRecord]:
+        """Records of a geological type (case-insensitive), optionally near a top size.
+
+        With ``top_size_mm``, only records whose top size is within a factor
+        ``1 + size_tolerance`` of it (either way) are kept; records without one are left out.
+        """
+        want = rock_type.strip().casefold()
+        hits = [r for r in self.list() if r.rock_type.casefold() == want]
+        if top_size_mm is not None:
+            if not top_size_mm > 0:
+                raise InputError(f"must be a positive size in mm, got {top_size_mm}",
+                                 field="top_size_mm")
+            limit = 1.0 + size_tolerance
+            hits = [r for r in hits if r.top_size_mm is not None
+                    and max(r.top_size_mm, top_size_mm) / min(r.top_size_mm, top_size_mm)
+                    <= limit * (1 + 1e-12)]
+        return hits
+
+    def rock_types(self) -> builtins.list[str]:
+        """The geological types present, sorted, one spelling each."""
+        seen: dict[str, str] = {}
+        for r in self.list():
+            seen.setdefault(r.rock_type.casefold(), r.rock_type)
+        return sorted(seen.values(), key=str.casefold)
+
+    # -- writing -------------------------------------------------------------------------
+    def add(self, rec: RockRecord, *, replace: bool = False) -> int:
+        """Store ``rec`` in one transaction and return its id.
+
+        A record of the same name is an :class:`~vsikit.errors.InputError`, unless
+        ``replace`` is set: then that record is overwritten in place (same id; the time is
+        the record's ``created_at``, else now).
+        """
+        return self.add_many([rec], replace=replace)[0]
+
+    def add_many(self, records: Sequence[RockRecord], *,
+                 replace: bool = False) -> builtins.list[int]:
+        """Store several records in one transaction: all land or none (return their ids).
+
+        A taken or repeated name raises :class:`RecordConflict` with the batch ``index``.
+        """
+        seen: dict[str, int] = {}
+        for i, rec in enumerate(records):
+            if rec.name in seen:
+                raise RecordConflict(f"name {rec.name!r} repeats record {seen[rec.name] + 1}",
+                                     index=i)
+            seen[rec.name] = i
+
+        def work(session: Session) -> builtins.list[int]:
+            ids = []
+            for i, rec in enumerate(records):
+                existing = session.scalars(select(RockRow).where(RockRow.name == rec.name)).first()
+                values = row_values(rec)
+                if existing is not None:
+                    if not replace:
+                        raise RecordConflict(f"a rock named {rec.name!r} already exists (id "
+                                             f"{existing.id}); choose another name or replace "
+                                             "it", index=i)
+                    for key, value in values.items():
+                        setattr(existing, key, value)
+                    session.flush()
+                    ids.append(existing.id)
+                    continue
+                row = RockRow(**values)
+                session.add(row)
+                try:
+                    session.flush()
+                except IntegrityError as exc:
+                    raise RecordConflict(f"a rock named {rec.name!r} already exists",
+                                         index=i) from exc
+                ids.append(row.id)
+            return ids
+
+        return self._write(work)
+
+    def delete(self, name_or_id: str | int) -> RockRecord:
+        """Remove one record (looked up as :meth:`get` does) and return what it held."""
+        rec = self.get(name_or_id)
+
+        def work(session: Session) -> None:
+            row = session.get(RockRow, rec.id)
+            if row is None:
+                raise InputError(f"rock {rec.name!r} was removed meanwhile", field="material")
+            session.delete(row)
+
+        self._write(work)
+        return rec
+
+    def _write(self, work: Callable[[Session], T]) -> T:
+        try:
+            return run_write(self._engine, work)
+        except SQLAlchemyError as exc:
+            raise DatabaseError(f"{self.url}: {getattr(exc, 'orig', exc)}") from exc

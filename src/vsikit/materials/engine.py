@@ -1,0 +1,157 @@
+"""Where the material database lives and how vsikit talks to it safely.
+
+The database is an SQLAlchemy URL. :func:`database_url` resolves it: an explicit URL or
+file path, else the environment variable ``VSIKIT_DB``, else
+``platformdirs.user_data_dir("vsikit")/materials.sqlite``.
+
+SQLite files are opened for several processes at once: write-ahead logging (WAL) so that
+readers never block the writer, a busy timeout so that a writer waits for another's
+transaction instead of failing, and ``BEGIN IMMEDIATE`` on write transactions so that the
+write lock is taken up front (a transaction never has to upgrade a read lock, which SQLite
+cannot wait for). :func:`run_write` retries a transaction that still found the database busy.
+
+Examples
+--------
+>>> database_url("sqlite://")
+'sqlite://'
+>>> database_url("/tmp/x/materials.sqlite")
+'sqlite:////tmp/x/materials.sqlite'
+"""
+
+from __future__ import annotations
+
+import os
+import random
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any, TypeVar
+
+from sqlalchemy import Engine, create_engine, event
+from sqlalchemy.engine import URL, make_url
+from sqlalchemy.exc import ArgumentError, OperationalError
+from sqlalchemy.orm import Session
+from sqlalchemy.pool import StaticPool
+
+from vsikit.errors import VsikitError
+
+#: Environment variable that names the database (URL or SQLite file path).
+ENV_VAR = "VSIKIT_DB"
+#: File name of the default database in the user's data dir.
+DEFAULT_FILE = "materials.sqlite"
+#: How long a writer waits for another process's transaction (seconds).
+DEFAULT_BUSY_TIMEOUT_S = 30.0
+#: Execution option that marks a connection as a writer (``BEGIN IMMEDIATE`` on SQLite).
+WRITE_OPTION = "vsikit_write"
+
+T = TypeVar("T")
+
+
+class DatabaseError(VsikitError):
+    """The material database cannot be opened, read or written (message names the URL)."""
+
+
+def default_database_path() -> Path:
+    """``platformdirs.user_data_dir("vsikit")/materials.sqlite`` (not created here)."""
+    import platformdirs
+
+    return Path(platformdirs.user_data_dir("vsikit", appauthor=False)) / DEFAULT_FILE
+
+
+def database_url(url: str | Path | None = None) -> str:
+    """The SQLAlchemy URL of the database: ``url``, else ``$VSIKIT_DB``, else the default file.
+
+    A value with ``://`` is taken as a URL (``sqlite:///file``, ``postgresql://...``);
+    anything else as the path of an SQLite file.
+    """
+    if url is None or str(url).strip() == "":
+        env = os.environ.get(ENV_VAR, "").strip()
+        url = env if env else default_database_path()
+    text = str(url).strip()
+    if isinstance(url, Path) or "://" not in text:
+        return "sqlite:///" + str(Path(text).expanduser().resolve())
+    return text
+
+
+def safe_url(url: str) -> str:
+    """The URL with any password hidden, for messages."""
+    try:
+        return make_url(url).render_as_string(hide_password=True)
+    except ArgumentError:
+        return url
+
+
+def _is_memory(url: URL) -> bool:
+    db = url.database or ""
+    return db in ("", ":memory:") or url.query.get("mode") == "memory"
+
+
+def make_engine(url: str, busy_timeout_s: float = DEFAULT_BUSY_TIMEOUT_S) -> Engine:
+    """An engine for ``url``; SQLite gets WAL, a busy timeout and ``BEGIN IMMEDIATE`` writes."""
+    try:
+        parsed = make_url(url)
+    except ArgumentError as exc:
+        raise DatabaseError(f"{url}: not a database URL or file path ({exc})") from exc
+    if parsed.get_backend_name() != "sqlite":
+        try:
+            return create_engine(parsed, pool_pre_ping=True)
+        except Exception as exc:  # missing driver, bad options
+            raise DatabaseError(f"{safe_url(url)}: cannot open the database ({exc})") from exc
+    kwargs: dict[str, Any] = {"connect_args": {"timeout": busy_timeout_s}}
+    if _is_memory(parsed):
+        kwargs["poolclass"] = StaticPool
+        kwargs["connect_args"]["check_same_thread"] = False
+    elif parsed.database:
+        Path(parsed.database).parent.mkdir(parents=True, exist_ok=True)
+    engine = create_engine(parsed, **kwargs)
+    timeout_ms = int(busy_timeout_s * 1000)
+    memory = _is_memory(parsed)
+
+    @event.listens_for(engine, "connect")
+    def _on_connect(dbapi_conn: Any, _record: Any) -> None:
+        # Let SQLAlchemy's "begin" hook, not the driver, start transactions.
+        dbapi_conn.isolation_level = None
+        cur = dbapi_conn.cursor()
+        cur.execute(f"PRAGMA busy_timeout = {timeout_ms}")
+        if not memory:
+            cur.execute("PRAGMA journal_mode = WAL")
+        cur.execute("PRAGMA foreign_keys = ON")
+        cur.close()
+
+    @event.listens_for(engine, "begin")
+    def _on_begin(conn: Any) -> None:
+        write = conn.get_execution_options().get(WRITE_OPTION, False)
+        conn.exec_driver_sql("BEGIN IMMEDIATE" if write else "BEGIN")
+
+    return engine
+
+
+def is_busy(exc: BaseException) -> bool:
+    """Whether ``exc`` says the database was locked by another writer (worth a retry)."""
+    text = str(getattr(exc, "orig", exc)).lower()
+    return any(w in text for w in ("database is locked", "database is busy", "deadlock",
+                                   "could not serialize", "lock timeout"))
+
+
+def run_write(engine: Engine, work: Callable[[Session], T], *, attempts: int = 6,
+              first_wait_s: float = 0.05) -> T:
+    """Run ``work(session)`` in one write transaction, retrying while the database is busy.
+
+    The transaction commits when ``work`` returns and rolls back (changing nothing) when it
+    raises. After ``attempts`` busy tries a :class:`DatabaseError` says so.
+    """
+    writer = engine.execution_options(**{WRITE_OPTION: True})
+    wait = first_wait_s
+    for attempt in range(1, attempts + 1):
+        try:
+            with Session(writer, expire_on_commit=False) as session, session.begin():
+                return work(session)
+        except OperationalError as exc:
+            if not is_busy(exc):
+                raise DatabaseError(f"{safe_url(str(engine.url))}: {exc.orig}") from exc
+            if attempt == attempts:
+                raise DatabaseError(f"{safe_url(str(engine.url))}: still busy after {attempts} "
+                                    "tries; another process holds the database") from exc
+            time.sleep(wait * (1.0 + random.random()))
+            wait *= 2.0
+    raise AssertionError("unreachable")  # pragma: no cover

@@ -1,0 +1,190 @@
+"""Schema versions of the material database, the steps between them, and first-use seeding.
+
+History of the layout (each step upgrades the version before it, inside one transaction):
+
+version 1
+    ``rocks(id, rock_type, site, top_size_mm, feed_source, f_mat, e0_min, alpha,
+    provenance, created_at)`` and ``schema_version(version, applied_at, description)``.
+version 2
+    adds ``name`` (unique; filled from "Type, Site (top mm)" for old rows), ``location``,
+    ``beta1..beta4`` (filled with the default cubic appearance), ``data_source``,
+    ``fit_rms_pct``, ``notes`` and an index on ``rock_type``.
+
+:func:`ensure_schema` brings a database to :data:`~vsikit.materials.schema.CURRENT_VERSION`:
+an empty one is created at the current layout and seeded with the thesis's Table 3
+(provenance ``published``); an older one is upgraded step by step, keeping its rows; a
+newer one is refused. Only one process migrates at a time (the write lock, or a PostgreSQL
+advisory lock), and a failed step leaves the database as it was.
+
+Examples
+--------
+>>> [v for v, _, _ in MIGRATIONS]
+[2]
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from collections.abc import Callable, Iterable
+from typing import Any
+
+from sqlalchemy import Connection, Engine, func, insert, inspect, select, text, update
+from sqlalchemy.orm import Session
+
+from vsikit.breakage import DEFAULT_BETA
+from vsikit.breakage.params import thesis_table3
+from vsikit.materials.engine import DatabaseError, run_write, safe_url
+from vsikit.materials.record import RockRecord
+from vsikit.materials.schema import CURRENT_VERSION, Base, RockRow, SchemaVersionRow, row_values
+from vsikit.materials.schema import utc_now as _now
+
+#: Where the seeded rows come from.
+TABLE3_SOURCE = "Grunditz (2021) thesis, Table 3 (Paper C)"
+TABLE3_NOTES = ("Published calibrated values; Table 3 gives no appearance coefficients, so beta "
+                "is vsikit's default cubic; units read as SI (MODEL.md §3).")
+_PG_LOCK_KEY = 74_731_013
+
+
+def unique_names(labels: Iterable[str]) -> list[str]:
+    """Labels made unique: every member of a repeated label gets `` #1``, `` #2``, ...
+
+    >>> unique_names(["a", "b", "a"])
+    ['a #1', 'b', 'a #2']
+    """
+    labels = list(labels)
+    counts = Counter(labels)
+    seen: Counter[str] = Counter()
+    out = []
+    for lab in labels:
+        if counts[lab] > 1:
+            seen[lab] += 1
+            out.append(f"{lab} #{seen[lab]}")
+        else:
+            out.append(lab)
+    return out
+
+
+def rock_label(rock_type: str, site: str | None, top_size_mm: float | None) -> str:
+    """``"Granite, Källered (16 mm)"``: the name vsikit gives a row that has none.
+
+    >>> rock_label("Granite", "Tierp", 11.2)
+    'Granite, Tierp (11.2 mm)'
+    """
+    label = rock_type
+    if site:
+        label += f", {site}"
+    if top_size_mm is not None:
+        label += f" ({top_size_mm:g} mm)"
+    return label
+
+
+def table3_records() -> list[RockRecord]:
+    """The 19 rows of the thesis's Table 3 as records marked ``published``.
+
+    >>> recs = table3_records()
+    >>> len(recs), recs[0].name, recs[0].provenance
+    (19, 'Diabase, Ubbarp (19 mm)', 'published')
+    >>> [r.name for r in recs if "Gävle (11.2" in r.name]
+    ['Granite, Gävle (11.2 mm) #1', 'Granite, Gävle (11.2 mm) #2']
+    """
+    rows = thesis_table3()
+    names = unique_names(rock_label(r.rock_type, r.site, r.top_size_mm) for r in rows)
+    return [RockRecord(name=n, rock_type=r.rock_type, site=r.site, location="Sweden",
+                       top_size_mm=r.top_size_mm, feed_source=r.feed_source,
+                       f_mat=r.params.f_mat, e0_min=r.params.e0_min, alpha=r.params.alpha,
+                       beta=r.params.beta, provenance="published", data_source=TABLE3_SOURCE,
+                       notes=TABLE3_NOTES)
+            for n, r in zip(names, rows, strict=True)]
+
+
+def _to_v2(conn: Connection) -> None:
+    """Version 1 -> 2: names, location, beta, data source, fit quality, notes."""
+    b1, b2, b3, b4 = DEFAULT_BETA
+    for ddl in ("ALTER TABLE rocks ADD COLUMN name VARCHAR(200)",
+                "ALTER TABLE rocks ADD COLUMN location VARCHAR(200) DEFAULT ''",
+                f"ALTER TABLE rocks ADD COLUMN beta1 FLOAT DEFAULT {b1!r}",
+                f"ALTER TABLE rocks ADD COLUMN beta2 FLOAT DEFAULT {b2!r}",
+                f"ALTER TABLE rocks ADD COLUMN beta3 FLOAT DEFAULT {b3!r}",
+                f"ALTER TABLE rocks ADD COLUMN beta4 FLOAT DEFAULT {b4!r}",
+                "ALTER TABLE rocks ADD COLUMN data_source TEXT DEFAULT ''",
+                "ALTER TABLE rocks ADD COLUMN fit_rms_pct FLOAT",
+                "ALTER TABLE rocks ADD COLUMN notes TEXT DEFAULT ''"):
+        conn.execute(text(ddl))
+    old = conn.execute(text("SELECT id, rock_type, site, top_size_mm FROM rocks ORDER BY id")).all()
+    names = unique_names(rock_label(r.rock_type, r.site, r.top_size_mm) for r in old)
+    for r, name in zip(old, names, strict=True):
+        conn.execute(update(RockRow).where(RockRow.id == r.id).values(name=name))
+    conn.execute(text("CREATE UNIQUE INDEX ix_rocks_name ON rocks (name)"))
+    conn.execute(text("CREATE INDEX ix_rocks_rock_type ON rocks (rock_type)"))
+
+
+#: Ordered upgrade steps: (version reached, description, step).
+MIGRATIONS: list[tuple[int, str, Callable[[Connection], None]]] = [
+    (2, "record names, location, appearance beta, data source, fit quality, notes", _to_v2),
+]
+
+
+def schema_version(conn: Connection) -> int:
+    """The database's schema version: 0 when empty; :class:`DatabaseError` if not vsikit's."""
+    tables = set(inspect(conn).get_table_names())
+    if "schema_version" not in tables:
+        if "rocks" in tables:
+            raise DatabaseError(f"{safe_url(str(conn.engine.url))}: has a 'rocks' table but no "
+                                "schema_version table; not a vsikit material database")
+        return 0
+    version = conn.execute(select(func.max(SchemaVersionRow.version))).scalar()
+    return int(version or 0)
+
+
+def _check_not_newer(version: int, url: str) -> None:
+    if version > CURRENT_VERSION:
+        raise DatabaseError(f"{safe_url(url)}: schema version {version} is newer than this "
+                            f"vsikit understands ({CURRENT_VERSION}); upgrade vsikit")
+
+
+def _upgrade(session: Session, seed: bool) -> int:
+    conn = session.connection()
+    if conn.dialect.name == "postgresql":
+        conn.execute(text(f"SELECT pg_advisory_xact_lock({_PG_LOCK_KEY})"))
+    version = schema_version(conn)  # again, now under the lock
+    _check_not_newer(version, str(conn.engine.url))
+    if version == 0:
+        Base.metadata.create_all(conn)
+        conn.execute(insert(SchemaVersionRow), [{"version": CURRENT_VERSION, "applied_at": _now(),
+                                                 "description": "created"}])
+        if seed:
+            conn.execute(insert(RockRow), [row_values(r) for r in table3_records()])
+        return CURRENT_VERSION
+    for target, description, step in MIGRATIONS:
+        if target > version:
+            step(conn)
+            conn.execute(insert(SchemaVersionRow), [{"version": target, "applied_at": _now(),
+                                                     "description": description}])
+            version = target
+    return version
+
+
+def ensure_schema(engine: Engine, *, seed: bool = True) -> int:
+    """Create, upgrade or accept the database behind ``engine``; return its version.
+
+    A database already at the current version is only read (no write lock taken).
+    """
+    url = str(engine.url)
+    with engine.connect() as conn:
+        version = schema_version(conn)
+    _check_not_newer(version, url)
+    if version == CURRENT_VERSION:
+        return version
+
+    def work(session: Session) -> int:
+        return _upgrade(session, seed)
+
+    return run_write(engine, work)
+
+
+def describe_history(engine: Engine) -> list[dict[str, Any]]:
+    """The applied schema steps, oldest first (``version``, ``applied_at``, ``description``)."""
+    with Session(engine) as session:
+        rows = session.scalars(select(SchemaVersionRow).order_by(SchemaVersionRow.version)).all()
+        return [{"version": r.version, "applied_at": r.applied_at, "description": r.description}
+                for r in rows]

@@ -1,0 +1,139 @@
+"""One rock of the material database as a small, validated value object."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+from datetime import datetime
+from typing import Any
+
+from vsikit.breakage import DEFAULT_BETA, RockParameters
+from vsikit.errors import InputError
+
+#: Where a record's values come from: a publication, a calibration on belt cuts, or a guess.
+PROVENANCES = ("published", "calibrated", "estimated")
+
+
+@dataclass(frozen=True, kw_only=True)
+class RockRecord:
+    """A rock's breakage parameters with where, when and how they were obtained.
+
+    Parameters
+    ----------
+    name:
+        Unique name of the record, e.g. ``"Granite, Källered (16 mm)"``.
+    rock_type:
+        Geological type (``"granite"``); matched case-insensitively by
+        :meth:`vsikit.materials.MaterialDatabase.find`.
+    site, location:
+        Quarry or site name and where it lies (free text).
+    top_size_mm:
+        Top size of the feed the parameters were obtained on (mm), or ``None``.
+    feed_source:
+        How the feed was sampled (thesis Table 2/3: "Default Feed", "Individual Feeds", ...).
+    f_mat, e0_min, alpha:
+        Breakage parameters: f_mat in kg/(J·m), E0_min in J/kg·m^alpha (MODEL.md §3), alpha
+        dimensionless.
+    beta:
+        Cubic appearance coefficients beta1..beta4 (thesis Eq. 2).
+    provenance:
+        One of :data:`PROVENANCES`.
+    data_source:
+        From which data: a publication, a site file, a set of belt cuts.
+    fit_rms_pct:
+        Fit quality: RMS error of cumulative passing (%-points) of the calibration, or ``None``.
+    notes:
+        Free text.
+    id, created_at:
+        Set by the database (``None`` for a record not yet stored); ``created_at`` is UTC.
+
+    Examples
+    --------
+    >>> rec = RockRecord(name="Test granite", rock_type="granite", f_mat=1.2, e0_min=17.0,
+    ...                  alpha=0.88, top_size_mm=16.0)
+    >>> rec.params.f_mat, rec.provenance
+    (1.2, 'calibrated')
+    >>> RockRecord(name="x", rock_type="granite", f_mat=1, e0_min=17, alpha=0.9,
+    ...            provenance="guessed")
+    Traceback (most recent call last):
+    ...
+    vsikit.errors.InputError: field 'provenance': must be one of published, calibrated, \
+estimated, got 'guessed'
+    """
+
+    name: str
+    rock_type: str
+    f_mat: float
+    e0_min: float
+    alpha: float
+    site: str = ""
+    location: str = ""
+    top_size_mm: float | None = None
+    feed_source: str = ""
+    beta: tuple[float, float, float, float] = DEFAULT_BETA
+    provenance: str = "calibrated"
+    data_source: str = ""
+    fit_rms_pct: float | None = None
+    notes: str = ""
+    id: int | None = None
+    created_at: datetime | None = field(default=None, compare=False)
+
+    def __post_init__(self) -> None:
+        for key in ("name", "rock_type"):
+            text = str(getattr(self, key) or "").strip()
+            if not text:
+                raise InputError("must not be empty", field=key)
+            object.__setattr__(self, key, text)
+        for key in ("site", "location", "feed_source", "data_source", "notes"):
+            object.__setattr__(self, key, str(getattr(self, key) or "").strip())
+        # RockParameters checks f_mat, e0_min, alpha (finite, >= 0) and beta (four numbers).
+        params = RockParameters(self.f_mat, self.e0_min, self.alpha, self.beta)
+        object.__setattr__(self, "f_mat", params.f_mat)
+        object.__setattr__(self, "e0_min", params.e0_min)
+        object.__setattr__(self, "alpha", params.alpha)
+        object.__setattr__(self, "beta", params.beta)
+        if any(not math.isfinite(b) for b in params.beta):
+            raise InputError("beta coefficients must be finite numbers", field="beta")
+        if self.top_size_mm is not None:
+            v = float(self.top_size_mm)
+            if not math.isfinite(v) or v <= 0:
+                raise InputError(f"must be a positive size in mm, got {self.top_size_mm}",
+                                 field="top_size_mm")
+            object.__setattr__(self, "top_size_mm", v)
+        if self.fit_rms_pct is not None:
+            v = float(self.fit_rms_pct)
+            if not math.isfinite(v) or v < 0:
+                raise InputError(f"must be a finite number >= 0, got {self.fit_rms_pct}",
+                                 field="fit_rms_pct")
+            object.__setattr__(self, "fit_rms_pct", v)
+        prov = str(self.provenance).strip().lower()
+        if prov not in PROVENANCES:
+            raise InputError(f"must be one of {', '.join(PROVENANCES)}, got {self.provenance!r}",
+                             field="provenance")
+        object.__setattr__(self, "provenance", prov)
+
+    @property
+    def params(self) -> RockParameters:
+        """The breakage parameters, named after the record, for :class:`~vsikit.vsi.VSICrusher`."""
+        return RockParameters(self.f_mat, self.e0_min, self.alpha, self.beta, name=self.name)
+
+    @property
+    def label(self) -> str:
+        """A short label for plots and tables: the name, with the id when stored."""
+        return f"#{self.id} {self.name}" if self.id is not None else self.name
+
+    def with_values(self, **changes: Any) -> RockRecord:
+        """A copy with some fields changed (validated again)."""
+        return replace(self, **changes)
+
+    def as_dict(self) -> dict[str, Any]:
+        """Plain values for JSON and CSV (``beta`` as a list, ``created_at`` as ISO text)."""
+        return {
+            "id": self.id, "name": self.name, "rock_type": self.rock_type, "site": self.site,
+            "location": self.location, "top_size_mm": self.top_size_mm,
+            "feed_source": self.feed_source, "f_mat": self.f_mat, "e0_min": self.e0_min,
+            "alpha": self.alpha, "beta": list(self.beta), "provenance": self.provenance,
+            "data_source": self.data_source, "fit_rms_pct": self.fit_rms_pct,
+            "notes": self.notes,
+            "created_at": self.created_at.isoformat() if self.created_at else None,
+        }

@@ -1,0 +1,137 @@
+"""The plant evaluator: settings -> ``Flowsheet.with_settings`` -> ``solve`` -> Outcome.
+
+Settings are the plant's ``unit.param`` keys (e.g. ``vsi.tip_speed_m_s``,
+``screen.aperture_mm``, ``split.fraction``). A plant that does not converge at a
+setting, or a value a unit refuses (out of its range), gives an infeasible outcome
+instead of an error, so the optimiser's search goes on. Machine limits are the units'
+capacities: any load above its capacity (conveyor, screen, motor, rotor throughput)
+is a violated :class:`~vsikit.optimize.constraints.Limit`.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+from vsikit.errors import InputError, VsikitError
+from vsikit.optimize.constraints import capacity_limit
+from vsikit.optimize.objectives import Outcome
+from vsikit.psd.grid import FILLER_SIZE_MM
+
+#: A solved plant whose relative mass-balance error exceeds this counts as not converged.
+MAX_MASS_BALANCE_ERROR = 1e-3
+
+
+class PlantEvaluator:
+    """Evaluate a plant flowsheet at named settings; the spec's product is one product unit.
+
+    Parameters
+    ----------
+    flowsheet:
+        A :class:`vsikit.plant.Flowsheet`.
+    product:
+        Name of the product (stockpile) unit whose stream the spec judges; ``None`` when
+        the plant has one product, else the first product unit whose name contains
+        ``"sand"``.
+    """
+
+    def __init__(self, flowsheet: Any, product: str | None = None, name: str = "") -> None:
+        self.flowsheet = flowsheet
+        self.name = name or getattr(flowsheet, "name", "") or "plant"
+        products = list(flowsheet.product_units)
+        if product is None:
+            sand = [p for p in products if "sand" in p.lower()]
+            if len(products) == 1 or sand:
+                product = products[0] if len(products) == 1 else sand[0]
+            else:
+                raise InputError("the plant has several products (" + ", ".join(products)
+                                 + "); name one with product = ... in the spec",
+                                 file=getattr(flowsheet, "source_file", None), field="product")
+        if product not in products:
+            raise InputError(f"the plant has no product unit {product!r}; products: "
+                             + ", ".join(products), field="product")
+        self.product = product
+
+    @classmethod
+    def from_file(cls, path: str | Path, product: str | None = None) -> PlantEvaluator:
+        """Load a plant file with :func:`vsikit.plant.load_flowsheet`."""
+        from vsikit.plant import load_flowsheet
+
+        return cls(load_flowsheet(path), product)
+
+    def parameters(self) -> dict[str, tuple[float | None, float | None]]:
+        """Every numeric ``unit.param`` (ranges are checked by the units themselves)."""
+        return {k: (None, None) for k in self.current()}
+
+    def current(self) -> dict[str, float]:
+        """Current numeric settings: scalar unit fields, plus each screen's ``aperture_mm``
+        (bottom deck) and ``deckN_aperture_mm`` and a two-way splitter's ``fraction``."""
+        out = {k: float(v) for k, v in self.flowsheet.settable().items()
+               if isinstance(v, int | float) and not isinstance(v, bool)}
+        for name, u in self.flowsheet.units.items():
+            apertures = getattr(u, "apertures_mm", None)
+            if apertures:
+                out[f"{name}.aperture_mm"] = float(apertures[-1])
+                for k, a in enumerate(apertures, start=1):
+                    out[f"{name}.deck{k}_aperture_mm"] = float(a)
+            fractions = getattr(u, "fractions", None)
+            if fractions is not None and len(fractions) == 2:
+                out[f"{name}.fraction"] = float(fractions[0])
+        return out
+
+    def canonical(self, name: str) -> str:
+        """The ``unit.field`` a setting name (or alias) stands for; unknown names raise."""
+        unit, _, param = name.partition(".")
+        units = self.flowsheet.units
+        if unit not in units or not param:
+            raise InputError(f"unknown unit in '{name}'; units: " + ", ".join(units),
+                             field=name)
+        full = f"{unit}.{getattr(units[unit], 'aliases', {}).get(param, param)}"
+        if full not in self.parameters():
+            own = [k for k in self.parameters() if k.startswith(unit + ".")]
+            raise InputError(f"'{name}' is not a numeric setting of unit '{unit}'; it has "
+                             + ", ".join(own), field=name)
+        return full
+
+    def evaluate(self, settings: Mapping[str, float]) -> Outcome:
+        """Solve the plant at ``settings``."""
+        from vsikit.plant import solve
+
+        try:
+            fs = self.flowsheet.with_settings(dict(settings))
+        except InputError as exc:
+            return Outcome(False, f"setting refused: {exc}")
+        try:
+            res = solve(fs)
+        except (VsikitError, ArithmeticError, ValueError) as exc:
+            return Outcome(False, f"plant solve failed: {exc}")
+        if not res.converged:
+            return Outcome(False, f"plant did not converge: {res.message}",
+                           warnings=tuple(res.warnings))
+        if not res.mass_balance_error <= MAX_MASS_BALANCE_ERROR:
+            return Outcome(False, f"mass balance error {res.mass_balance_error:.2g}",
+                           warnings=tuple(res.warnings))
+        prod = res.products[self.product]
+        filler = output = 0.0
+        for s in res.products.values():
+            if s.tph > 0:
+                output += s.tph
+                filler += s.tph * s.psd.percent_below(FILLER_SIZE_MM) / 100.0
+        power = float(sum(u.power_kw for u in res.units.values()))
+        limits = tuple(capacity_limit(n, r) for n, r in sorted(res.capacity_violations.items()))
+        extra: dict[str, float] = {"iterations": float(res.iterations)}
+        for uname, u in self.flowsheet.units.items():
+            if getattr(u, "type_name", "") == "vsi":
+                out = [s for s in res.streams.values() if s.src.split(".")[0] == uname]
+                if out and out[0].tph > 0:
+                    extra.update({"vsi_P50_mm": out[0].psd.p50_mm,
+                                  "vsi_pct_below_4mm": out[0].psd.percent_below(4.0),
+                                  "vsi_filler_pct": out[0].psd.filler_pct})
+                break
+        if prod.tph <= 0:
+            return Outcome(False, f"product '{self.product}' receives nothing", power_kw=power)
+        psd = prod.psd.with_mass_flow(prod.tph).renamed(self.product)
+        return Outcome(True, res.message, psd, power, filler,
+                       output if output > 0 else math.nan, limits, extra, tuple(res.warnings))

@@ -1,0 +1,168 @@
+"""A single-VSI optimisation case: machine, feed, rock and product screen, from TOML.
+
+A case file describes one VSI with its machine limits, its feed and its rock::
+
+    [case]
+    name = "VSI sand case"
+
+    [vsi]
+    rotor_radius_m = 0.255
+    tip_speed_m_s = 65.0          # the current setting
+    tip_speed_min_m_s = 45.0      # the machine's allowed tip-speed range
+    tip_speed_max_m_s = 85.0
+    max_motor_power_kw = 300.0
+    feed = "../feeds/feed_0_16.csv"   # relative to this file
+    feed_rate_tph = 150.0
+    max_feed_rate_tph = 250.0     # optional rotor capacity
+
+    [rock]                        # published or calibrated parameters ...
+    f_mat = 0.06
+    e0_min = 28.02
+    alpha = 0.81
+    # ... or: site = "../sites/x/site.toml" to calibrate on that site's belt cuts
+
+    [product]
+    screen_mm = 4.0               # optional ideal screen: the undersize is the product
+
+Optional ``[vsi]`` keys: ``impacts``, ``drive_efficiency``, ``no_load_power_kw``,
+``friction``, ``bed_angle_deg``; optional ``[rock]`` key ``beta`` (four numbers).
+"""
+
+from __future__ import annotations
+
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from vsikit.breakage.params import DEFAULT_BETA, RockParameters
+from vsikit.errors import InputError
+from vsikit.psd.distribution import PSD
+from vsikit.psd.io import read_psd
+from vsikit.vsi.crusher import VSICrusher
+from vsikit.vsi.energy import AnalyticEnergy
+from vsikit.vsi.kinematics import ExitKinematics
+
+
+@dataclass(frozen=True)
+class VSICase:
+    """One VSI, its feed and limits: what a single-VSI optimisation varies and checks.
+
+    Parameters
+    ----------
+    crusher:
+        The machine at its current tip speed (with ``max_motor_power_kw`` if known).
+    feed:
+        The feed PSD, with ``mass_flow_tph`` = the feed rate.
+    tip_speed_min_m_s, tip_speed_max_m_s:
+        The machine's allowed tip-speed range (m/s); ``None`` = not limited.
+    max_feed_rate_tph:
+        Rotor throughput capacity (t/h); ``None`` = not limited.
+    screen_mm:
+        Ideal product screen (mm): the undersize is the product; ``None`` = the whole
+        VSI discharge is the product.
+    name:
+        A label for reports.
+    """
+
+    crusher: VSICrusher
+    feed: PSD
+    tip_speed_min_m_s: float | None = None
+    tip_speed_max_m_s: float | None = None
+    max_feed_rate_tph: float | None = None
+    screen_mm: float | None = None
+    name: str = "vsi case"
+
+    @property
+    def feed_rate_tph(self) -> float:
+        """The feed rate (t/h)."""
+        return float(self.feed.mass_flow_tph or 0.0)
+
+
+def _get(table: dict[str, Any], key: str, file: str, section: str,
+         default: Any = None, required: bool = False) -> Any:
+    if key not in table:
+        if required:
+            raise InputError(f"[{section}] needs '{key}'", file=file, field=key)
+        return default
+    value = table[key]
+    if default is None or isinstance(default, float):
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise InputError(f"must be a number, got {value!r}", file=file, field=key)
+        return float(value)
+    return value
+
+
+def _rock(table: dict[str, Any], base: Path, file: str, seed: int) -> RockParameters:
+    if "site" in table:
+        from vsikit.optimize.evaluators import calibrate_site
+
+        return calibrate_site(base / str(table["site"]), seed=seed)[1].params_
+    beta = table.get("beta", DEFAULT_BETA)
+    try:
+        return RockParameters(
+            f_mat=_get(table, "f_mat", file, "rock", required=True),
+            e0_min=_get(table, "e0_min", file, "rock", required=True),
+            alpha=_get(table, "alpha", file, "rock", required=True),
+            beta=tuple(float(b) for b in beta),  # type: ignore[arg-type]
+            name=str(table.get("name", "")))
+    except InputError as exc:
+        raise InputError(exc.message, file=file, field=exc.field) from None
+    except (TypeError, ValueError):
+        raise InputError("beta must be four numbers", file=file, field="beta") from None
+
+
+def vsi_case_from_dict(data: dict[str, Any], file: str = "<case>", base: Path | None = None,
+                       seed: int = 0) -> VSICase:
+    """Build a :class:`VSICase` from parsed TOML (relative paths resolve against ``base``)."""
+    base = Path(file).parent if base is None else base
+    v = data.get("vsi")
+    if not isinstance(v, dict):
+        raise InputError("a VSI case needs a [vsi] table", file=file, field="vsi")
+    rock = _rock(data.get("rock", {}), base, file, seed)
+    feed_path = _get(v, "feed", file, "vsi", default="", required=True)
+    rate = _get(v, "feed_rate_tph", file, "vsi", required=True)
+    feed = read_psd(base / str(feed_path)).with_mass_flow(rate).renamed("feed")
+    kin = ExitKinematics(friction=_get(v, "friction", file, "vsi", 0.0),
+                         bed_angle_deg=_get(v, "bed_angle_deg", file, "vsi", 0.0))
+    try:
+        crusher = VSICrusher(
+            rotor_radius_m=_get(v, "rotor_radius_m", file, "vsi", required=True),
+            tip_speed_m_s=_get(v, "tip_speed_m_s", file, "vsi", 60.0),
+            rock=rock, energy_source=AnalyticEnergy(kin),
+            impacts=int(_get(v, "impacts", file, "vsi", 1.0)),
+            drive_efficiency=_get(v, "drive_efficiency", file, "vsi", 0.9),
+            no_load_power_kw=_get(v, "no_load_power_kw", file, "vsi", 15.0),
+            max_motor_power_kw=_get(v, "max_motor_power_kw", file, "vsi"),
+            name="vsi")
+    except InputError as exc:
+        raise InputError(exc.message, file=file, field=exc.field) from None
+    lo = _get(v, "tip_speed_min_m_s", file, "vsi")
+    hi = _get(v, "tip_speed_max_m_s", file, "vsi")
+    if lo is not None and hi is not None and lo >= hi:
+        raise InputError(f"tip_speed_min_m_s ({lo}) must be below tip_speed_max_m_s ({hi})",
+                         file=file, field="tip_speed_min_m_s")
+    screen = _get(data.get("product", {}), "screen_mm", file, "product")
+    if screen is not None and screen <= 0:
+        raise InputError(f"must be positive, got {screen}", file=file, field="screen_mm")
+    name = str(data.get("case", {}).get("name", Path(file).stem))
+    return VSICase(crusher, feed, lo, hi, _get(v, "max_feed_rate_tph", file, "vsi"), screen,
+                   name)
+
+
+def load_vsi_case(path: str | Path, seed: int = 0) -> VSICase:
+    """Read a VSI case TOML file (format in the module docstring).
+
+    >>> from pathlib import Path
+    >>> import vsikit
+    >>> ex = Path(vsikit.__file__).parents[2] / "examples" / "cases" / "vsi_sand.toml"
+    >>> case = load_vsi_case(ex)
+    >>> case.feed_rate_tph, case.screen_mm, case.tip_speed_max_m_s
+    (150.0, 4.0, 85.0)
+    """
+    p = Path(path)
+    try:
+        data = tomllib.loads(p.read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(f"not valid TOML: {exc}", file=str(p)) from None
+    return vsi_case_from_dict(data, file=str(p), base=p.parent, seed=seed)

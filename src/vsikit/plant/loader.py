@@ -1,0 +1,182 @@
+"""Plant files (TOML): units with parameters, connections, the size grid, solver options.
+
+A plant file looks like::
+
+    [plant]
+    name = "VSI sand plant"
+
+    [grid]                       # optional; the default root-2 series otherwise
+    sieves_mm = [0.063, 0.125, 0.25, 0.5, 1, 2, 4, 5.6, 8, 11.2, 16, 22.4]
+
+    [solver]                     # optional
+    method = "wegstein"
+
+    [units.feed]
+    type = "feed"
+    rate_tph = 150
+    csv = "feed_0_16.csv"        # relative to the plant file
+
+    [units.vsi]
+    type = "vsi"
+    rotor_radius_m = 0.255
+    tip_speed_m_s = 70
+    f_mat = 1.36
+    e0_min = 15.45
+    alpha = 0.85                 # or: material = "NAME" (material database)
+
+    connections = [...]          # at the top level: "unit.port -> unit.port" strings
+
+Connections may also be tables ``{from = "a.out", to = "b.feed", name = "recycle"}``.
+"""
+
+from __future__ import annotations
+
+import tomllib
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+from vsikit.errors import InputError
+from vsikit.plant.flowsheet import Connection, Flowsheet, SolverOptions, located, make_unit
+from vsikit.plant.units import UNIT_TYPES, SpecLimit, Unit
+from vsikit.psd.grid import SizeGrid
+from vsikit.psd.io import read_passing_csv
+
+_TOP_KEYS = {"plant", "grid", "solver", "units", "connections"}
+
+
+def load_flowsheet(path: str | Path) -> Flowsheet:
+    """Read and validate a plant file; errors name the file, unit and field.
+
+    Examples
+    --------
+    >>> import tempfile, os
+    >>> d = tempfile.mkdtemp(); f = os.path.join(d, "p.toml")
+    >>> _ = open(f, "w").write('''
+    ... connections = ["feed.out -> pile.feed"]
+    ... [units.feed]
+    ... type = "feed"
+    ... rate_tph = 10
+    ... x63_mm = 5
+    ... rr_n = 1
+    ... [units.pile]
+    ... type = "product"
+    ... ''')
+    >>> fs = load_flowsheet(f)
+    >>> sorted(fs.units), fs.connections[0].stream_name
+    (['feed', 'pile'], 'feed.out')
+    """
+    p = Path(path)
+    if not p.is_file():
+        raise InputError("plant file not found", file=str(p))
+    try:
+        data = tomllib.loads(p.read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(f"not valid TOML: {exc}", file=str(p)) from None
+    return flowsheet_from_dict(data, base_dir=p.parent, file=str(p))
+
+
+def flowsheet_from_dict(data: Mapping[str, Any], *, base_dir: str | Path = ".",
+                        file: str | None = None) -> Flowsheet:
+    """Build a flowsheet from the parsed content of a plant file."""
+    for key in data:
+        if key not in _TOP_KEYS:
+            raise InputError(f"unknown section; expected one of {sorted(_TOP_KEYS)}",
+                             file=file, field=str(key))
+    plant = dict(data.get("plant", {}))
+    grid = SizeGrid.default()
+    if "grid" in data:
+        g = data["grid"]
+        if "sieves_mm" not in g:
+            raise InputError("the [grid] table needs sieves_mm", file=file, field="grid")
+        try:
+            grid = SizeGrid(tuple(float(v) for v in g["sieves_mm"]))
+        except InputError as exc:
+            raise InputError(exc.message, file=file, field="grid.sieves_mm") from None
+    solver_opts = dict(data.get("solver", {}))
+    try:
+        solver = SolverOptions(**solver_opts)
+    except TypeError as exc:
+        raise InputError(f"unknown solver option: {exc}", file=file, field="solver") from None
+    except InputError as exc:
+        raise InputError(exc.message, file=file, field=exc.field) from None
+    units_raw = data.get("units", {})
+    if not isinstance(units_raw, Mapping) or not units_raw:
+        raise InputError("a plant needs a [units.NAME] table per unit", file=file, field="units")
+    units: dict[str, Unit] = {}
+    for name, table in units_raw.items():
+        units[name] = _unit_from_table(str(name), dict(table), Path(base_dir), file)
+    conns = [_connection(c, file) for c in data.get("connections", [])]
+    return Flowsheet(units, tuple(conns), grid=grid, name=str(plant.get("name", file or "")),
+                     solver=solver, source_file=file,
+                     description=str(plant.get("description", "")))
+
+
+def _connection(item: Any, file: str | None) -> Connection:
+    if isinstance(item, str):
+        return Connection.parse(item, file=file)
+    if isinstance(item, Mapping) and "from" in item and "to" in item:
+        return Connection.parse(f"{item['from']} -> {item['to']}", str(item.get("name", "")),
+                                file=file)
+    raise InputError(f"a connection is 'unit.port -> unit.port' or a table with 'from' and "
+                     f"'to', got {item!r}", file=file, field="connections")
+
+
+def _unit_from_table(name: str, table: dict[str, Any], base: Path, file: str | None) -> Unit:
+    type_name = table.pop("type", None)
+    if type_name is None:
+        raise InputError("every unit needs a type; known: " + ", ".join(UNIT_TYPES),
+                         file=file, field=f"{name}.type")
+    kind = str(type_name).lower()
+    params = {k: (tuple(v) if isinstance(v, list) and k != "spec" else v)
+              for k, v in table.items()}
+    if kind == "feed" and "csv" in params:
+        csv = base / str(params.pop("csv"))
+        try:
+            sieves, passing = read_passing_csv(csv)
+        except InputError as exc:
+            raise InputError(exc.message, file=exc.file, row=exc.row,
+                             field=exc.field or f"{name}.csv") from None
+        params.update(sieves_mm=tuple(float(v) for v in sieves),
+                      passing_pct=tuple(float(v) for v in passing), source_file=str(csv))
+    if kind in ("product", "stockpile") and "spec" in params:
+        params["spec"] = _spec(name, params["spec"], file)
+    rock_keys = ("f_mat", "e0_min", "alpha")
+    if kind == "vsi" and "material" in params and any(k not in params for k in rock_keys):
+        looked_up = _material_params(name, str(params["material"]), file)
+        params.update({k: v for k, v in looked_up.items() if k not in params})
+    if kind == "vsi" and "beta" in params:
+        params["beta"] = tuple(float(b) for b in params["beta"])
+    return make_unit(kind, name, params, file=file)
+
+
+def _spec(name: str, raw: Any, file: str | None) -> tuple[SpecLimit, ...]:
+    items = raw if isinstance(raw, list | tuple) else [raw]
+    out = []
+    for i, item in enumerate(items):
+        if not isinstance(item, Mapping) or "sieve_mm" not in item:
+            raise InputError("each spec entry is a table with sieve_mm, min_pct, max_pct",
+                             file=file, field=f"{name}.spec[{i}]")
+        try:
+            out.append(SpecLimit(float(item["sieve_mm"]), float(item.get("min_pct", 0.0)),
+                                 float(item.get("max_pct", 100.0))))
+        except InputError as exc:
+            raise located(exc, f"{name}.spec[{i}]", file) from None
+    return tuple(out)
+
+
+def _material_params(name: str, material: str, file: str | None) -> dict[str, Any]:
+    """Rock parameters of a named material from the material database (``$VSIKIT_DB``)."""
+    try:
+        from vsikit.materials import MaterialDatabase
+    except ImportError:
+        raise InputError("'material = NAME' needs the material database (vsikit.materials); "
+                         "give f_mat, e0_min and alpha instead", file=file,
+                         field=f"{name}.material") from None
+    try:
+        with MaterialDatabase.open() as db:
+            rock = db.get(material).params
+    except InputError as exc:
+        raise InputError(exc.message, file=file, field=f"{name}.material") from None
+    return {"f_mat": rock.f_mat, "e0_min": rock.e0_min, "alpha": rock.alpha,
+            "beta": tuple(rock.beta)}

@@ -1,0 +1,147 @@
+"""The VSI crusher as a plant unit: a thin wrapper round :class:`vsikit.vsi.VSICrusher`.
+
+The rock is given by its breakage parameters (``f_mat``, ``e0_min``, ``alpha``,
+``beta``), or by a material name that the plant-file loader looks up. The energy is the
+analytic exit energy (with optional bed friction and angle) or one fixed impact energy.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import ClassVar
+
+import numpy as np
+
+from vsikit.breakage.appearance import DEFAULT_BETA
+from vsikit.breakage.params import RockParameters
+from vsikit.errors import InputError
+from vsikit.plant.stream import Stream
+from vsikit.plant.units.base import Unit, UnitOutput, check_range
+from vsikit.psd.grid import SizeGrid
+from vsikit.vsi.crusher import DEFAULT_DRIVE_EFFICIENCY, DEFAULT_NO_LOAD_POWER_KW, VSICrusher
+from vsikit.vsi.energy import AnalyticEnergy, EnergySource, FixedEnergy
+from vsikit.vsi.kinematics import ExitKinematics
+
+
+@dataclass(frozen=True, kw_only=True)
+class VSIUnit(Unit):
+    """A vertical shaft impact crusher in a plant (MODEL.md §2 - 3).
+
+    Parameters
+    ----------
+    rotor_radius_m:
+        Rotor radius (m).
+    tip_speed_m_s:
+        Rotor tip speed (m/s).
+    f_mat, e0_min, alpha, beta:
+        Rock breakage parameters (see :class:`vsikit.breakage.RockParameters`).
+    material:
+        Name of the rock the parameters came from (for reports).
+    impacts:
+        Number of impacts per pass.
+    friction, bed_angle_deg:
+        Rock-bed friction and angle for the analytic exit energy.
+    impact_energy_j_kg:
+        One fixed impact energy (J/kg) instead of the analytic one (``None``).
+    drive_efficiency, no_load_power_kw:
+        Power model (see :class:`vsikit.vsi.VSICrusher`).
+    max_motor_power_kw, max_feed_rate_tph:
+        Capacity limits (``None`` = not set).
+
+    Examples
+    --------
+    >>> from vsikit.psd import RosinRammler
+    >>> g = SizeGrid.default()
+    >>> vsi = VSIUnit(name="vsi", rotor_radius_m=0.255, tip_speed_m_s=70.0,
+    ...               f_mat=1.36, e0_min=15.45, alpha=0.85)
+    >>> feed = Stream.from_psd(RosinRammler(8.0, 1.5).to_psd(g, mass_flow_tph=100.0))
+    >>> out = vsi.run({"feed": feed}, g)
+    >>> round(out.streams["product"].tph, 9), round(out.power_kw, 1)
+    (100.0, 166.2)
+    """
+
+    rotor_radius_m: float
+    tip_speed_m_s: float
+    f_mat: float
+    e0_min: float
+    alpha: float
+    beta: tuple[float, float, float, float] = DEFAULT_BETA
+    material: str = ""
+    impacts: int = 1
+    friction: float = 0.0
+    bed_angle_deg: float = 0.0
+    impact_energy_j_kg: float | None = None
+    drive_efficiency: float = DEFAULT_DRIVE_EFFICIENCY
+    no_load_power_kw: float = DEFAULT_NO_LOAD_POWER_KW
+    max_motor_power_kw: float | None = None
+    max_feed_rate_tph: float | None = None
+
+    type_name: ClassVar[str] = "vsi"
+
+    def validate(self) -> None:
+        check_range(self.rotor_radius_m, "rotor_radius_m", 0.0, 5.0, lo_open=True)
+        check_range(self.tip_speed_m_s, "tip_speed_m_s", 0.0, 150.0)
+        check_range(self.friction, "friction", 0.0, 2.0)
+        check_range(self.bed_angle_deg, "bed_angle_deg", -89.0, 89.0)
+        if self.impact_energy_j_kg is not None:
+            check_range(self.impact_energy_j_kg, "impact_energy_j_kg", 0.0)
+        for key in ("max_motor_power_kw", "max_feed_rate_tph"):
+            if getattr(self, key) is not None:
+                check_range(getattr(self, key), key, 0.0, lo_open=True)
+        if len(tuple(self.beta)) != 4:
+            raise InputError("beta needs four coefficients beta1..beta4", field="beta")
+        object.__setattr__(self, "beta", tuple(float(b) for b in self.beta))
+        rock = RockParameters(self.f_mat, self.e0_min, self.alpha, self.beta,
+                              name=self.material)
+        source: EnergySource
+        if self.impact_energy_j_kg is not None:
+            source = FixedEnergy(float(self.impact_energy_j_kg))
+        else:
+            source = AnalyticEnergy(ExitKinematics(friction=self.friction,
+                                                   bed_angle_deg=self.bed_angle_deg))
+        crusher = VSICrusher(self.rotor_radius_m, float(self.tip_speed_m_s), rock,
+                             energy_source=source, impacts=self.impacts,
+                             drive_efficiency=self.drive_efficiency,
+                             no_load_power_kw=self.no_load_power_kw,
+                             max_motor_power_kw=self.max_motor_power_kw, name=self.name)
+        object.__setattr__(self, "_crusher", crusher)
+
+    @property
+    def crusher(self) -> VSICrusher:
+        """The wrapped :class:`vsikit.vsi.VSICrusher`."""
+        c: VSICrusher = self.__dict__["_crusher"]
+        return c
+
+    def output_ports(self) -> tuple[str, ...]:
+        return ("product",)
+
+    def run(self, inputs: Mapping[str, Stream], grid: SizeGrid) -> UnitOutput:
+        feed = inputs["feed"]
+        q = feed.tph
+        vsi = self.crusher
+        if q > 0:
+            frac = vsi.product_fractions(grid, feed.fractions, [vsi.tip_speed_m_s])[0]
+            frac = np.clip(frac, 0.0, None)
+            prod = feed.with_classes(frac * (q / frac.sum()))
+        else:
+            prod = feed
+        power = vsi.power_kw(q)
+        loads = []
+        warn: list[str] = []
+        if self.max_feed_rate_tph is not None:
+            loads.append(q / self.max_feed_rate_tph)
+            if q > self.max_feed_rate_tph:
+                warn.append(f"VSI '{self.name}' is fed {q:.1f} t/h, above its capacity "
+                            f"{self.max_feed_rate_tph:g} t/h")
+        if self.max_motor_power_kw is not None:
+            loads.append(power / self.max_motor_power_kw)
+            if power > self.max_motor_power_kw:
+                warn.append(f"VSI '{self.name}' draws {power:.0f} kW, above its motor rating "
+                            f"{self.max_motor_power_kw:g} kW")
+        info: dict[str, float | str] = {"tip_speed_m_s": vsi.tip_speed_m_s,
+                                        "rpm": 60.0 * vsi.tip_speed_m_s /
+                                        (2.0 * np.pi * vsi.rotor_radius_m)}
+        return UnitOutput({"product": prod}, power_kw=power,
+                          load_ratio=max(loads) if loads else None, info=info,
+                          warnings=tuple(warn))

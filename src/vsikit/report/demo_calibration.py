@@ -1,0 +1,68 @@
+"""Demo section: calibrate the bundled synthetic sites, validate, parity and extrapolation."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+
+import pandas as pd
+
+from vsikit.calibration import Calibrator, Validation, load_site, validate
+from vsikit.report.calibration_plots import (
+    extrapolation_figure,
+    parity_figure,
+    validation_psd_figure,
+)
+from vsikit.report.html import Report
+
+
+def add_calibration_section(rep: Report, examples: Path, log: Callable[[str], None]) -> None:
+    """Calibrate every ``examples/sites/*/site.toml``; tables and plots of the validation."""
+    files = sorted((examples / "sites").glob("*/site.toml"))
+    if not files:
+        log("demo: no example sites found, calibration section skipped")
+        return
+    sec = rep.section("Calibration from belt cuts and validation")
+    sec.note("SYNTHETIC example data: each site's belt cuts were simulated from a published "
+             "Table 3 row (scripts/make_example_sites.py) with about 1 %-point sampling noise "
+             "on the cumulative passing of feed and product. They are not measurements; the "
+             "true parameters are stated in each site file.")
+    sec.paragraph("Each site is trained on its lowest and highest tip speed (thesis Eq. 3, "
+                  "bounded least squares from several seeded starts) and predicts its middle "
+                  "speed, which the fit never saw. Extrapolated predictions lie outside the "
+                  "training range and are marked as such.")
+    vals: dict[str, Validation] = {}
+    params_rows: list[dict[str, object]] = []
+    for f in files:
+        site = load_site(f)
+        log(f"demo: calibrating {site.name}")
+        seed = site.seed if site.seed is not None else 0
+        val = validate(site.cuts, site.train_tip_speeds_m_s, Calibrator(seed=seed),
+                       site.extrapolate_tip_speeds_m_s)
+        vals[site.name] = val
+        cal = val.calibrator
+        rec: dict[str, object] = {"site": site.name, "feed": site.feed_source,
+               "train (m/s)": ", ".join(f"{v:g}" for v in val.train_speeds_m_s)}
+        for k in ("f_mat", "e0_min", "alpha"):
+            rec[k] = getattr(cal.params_, k)
+            rec[f"{k} stderr"] = cal.stderr_[k]
+        rec["train RMS (%-pt)"] = cal.result_.rms_total_pct
+        rec["time (s)"] = cal.result_.elapsed_s
+        params_rows.append(rec)
+    sec.table(pd.DataFrame(params_rows), float_format="{:.3g}",
+              caption="Fitted parameters with standard errors from the Jacobian.")
+    for name, val in vals.items():
+        t = val.table()
+        t.insert(0, "site", name)
+        sec.table(t, float_format="{:.3f}", caption=f"{name}: measured against predicted "
+                  "(errors relative to measured).")
+        msgs = val.calibrator.result_.messages
+        if msgs:
+            sec.paragraph(f"Identifiability notes for {name}: " + " | ".join(msgs))
+    sec.figure(parity_figure(vals), "calibration_parity",
+               caption="Parity of P20/P50/P80, all sites; filled markers: held-out speeds.")
+    for i, (name, val) in enumerate(vals.items()):
+        sec.figure(validation_psd_figure(val, f"{name}: measured (solid) and predicted (dashed)"),
+                   f"calibration_psd_{i}")
+        sec.figure(extrapolation_figure(val, f"{name}: predictions beyond training"),
+                   f"calibration_extrapolation_{i}")

@@ -1,0 +1,50 @@
+"""Demo section: optimise the example VSI case and the example sand plant."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+
+from vsikit.optimize import Optimizer, Variable, load_evaluator, load_spec
+from vsikit.report.html import Report
+from vsikit.report.optimize_plots import add_optimization_section
+
+#: The plant demo's decision variables: rotor tip speed and the sand deck's aperture.
+PLANT_VARIABLES = ("vsi.tip_speed_m_s=45:85", "screen.aperture_mm=3.5:5.5")
+
+
+def add_optimize_section(rep: Report, examples: Path, log: Callable[[str], None]) -> None:
+    """Least-energy tip speed of one VSI; Pareto set of the sand plant (speed, aperture)."""
+    case = examples / "cases" / "vsi_sand.toml"
+    broad = load_spec(examples / "specs" / "sand_0_4.toml")
+    log("demo: optimising the example VSI case (tip speed 45 - 85 m/s)")
+    vsi_ev = load_evaluator(case)
+    res = Optimizer("energy").run(vsi_ev, broad, [Variable.parse("vsi.tip_speed_m_s=45:85")])
+    sec = rep.section("Optimisation: least-energy tip speed of one VSI")
+    sec.note("Example data: a made-up VSI, feed and 0/4 sand envelope (examples/cases/"
+             "vsi_sand.toml, examples/specs/sand_0_4.toml); the rock is Table 3's 'Granitoid, "
+             "Bro' row under vsikit's SI reading. Not measured data.")
+    sec.paragraph(f"'{broad.name}': the ideal 4 mm screen's undersize must lie inside the "
+                  f"envelope, at {broad.min_rate_tph:g} t/h or more. Faster rotors make more "
+                  "and finer sand but cost more energy per tonne; the optimiser finds the "
+                  "slowest speed that still meets the envelope and the rate.")
+    add_optimization_section(sec, res, "opt_vsi")
+
+    plant = examples / "plants" / "vsi_sand_plant.toml"
+    customer = load_spec(examples / "specs" / "sand_0_4_customer.toml")
+    log("demo: Pareto set of the example sand plant (" + ", ".join(PLANT_VARIABLES) + ")")
+    plant_ev = load_evaluator(plant, product=customer.product)
+    res_p = Optimizer("energy", pareto=True).run(
+        plant_ev, customer, [Variable.parse(v) for v in PLANT_VARIABLES])
+    sec = rep.section("Optimisation: the sand plant, energy vs filler vs yield")
+    sec.note("Example data: the plant of examples/plants/vsi_sand_plant.toml (illustrative "
+             "machine sizes) and a made-up customer curve (examples/specs/"
+             "sand_0_4_customer.toml). Not a real plant or order.")
+    sec.paragraph(f"'{customer.name}' on the '{customer.product}' stockpile, at least "
+                  f"{customer.min_rate_tph:g} t/h, filler at most {customer.max_filler_pct:g} "
+                  "%. Decision variables: " + ", ".join(PLANT_VARIABLES) + ". Every "
+                  "plant solve that fails to converge counts as infeasible. The Pareto set "
+                  "shows what extra sand costs in energy and filler.")
+    add_optimization_section(sec, res_p, "opt_plant")
+    log(f"demo: plant optimisation took {res_p.n_evaluations} plant solves, "
+        f"{res_p.elapsed_s:.1f} s")

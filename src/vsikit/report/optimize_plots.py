@@ -1,0 +1,156 @@
+"""Plots and report sections of optimisations and what-if sweeps (matplotlib, Agg).
+
+- :func:`sweep_figure`: P50, % < 4 mm, filler, kWh/t and yield against the varied setting
+  (one line per value of a second setting), feasible settings shaded;
+- :func:`pareto_figure`: the Pareto set, energy against filler coloured by yield;
+- :func:`add_optimization_section` / :func:`write_optimization_report`: tables and plots
+  of an :class:`~vsikit.optimize.OptimizationResult` in a :class:`~vsikit.report.html.Report`.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
+from matplotlib.figure import Figure
+
+from vsikit.optimize.objectives import Evaluation
+from vsikit.optimize.optimizer import OptimizationResult
+from vsikit.optimize.sweep import evaluations_table
+from vsikit.report.html import Report, Section
+
+#: (columns, axis label) of the sweep panels: the product's metric (solid) and, where
+#: present, the VSI discharge's (dashed).
+SWEEP_PANELS: tuple[tuple[tuple[str, ...], str], ...] = (
+    (("P50_mm", "vsi_P50_mm"), "P50 (mm)"),
+    (("pct_below_4mm", "vsi_pct_below_4mm"), "% < 4 mm"),
+    (("filler_tph",), "filler made (t/h)"),
+    (("product_filler_pct", "vsi_filler_pct"), "filler (%)"),
+    (("specific_energy_kwh_t",), "kWh/t of product"),
+    (("yield_tph",), "yield (t/h)"),
+)
+
+
+def sweep_figure(table: pd.DataFrame, x: str, group: str | None = None,
+                 optimum: float | None = None, title: str = "") -> Figure:
+    """Six panels of metrics against setting ``x``; one colour per value of ``group``.
+
+    Solid lines are the wanted product, dashed ones the VSI discharge (where known);
+    feasible settings are filled markers, infeasible ones open; ``optimum`` draws a
+    vertical line at the chosen setting.
+    """
+    fig, axes = plt.subplots(2, 3, figsize=(12, 6.5))
+    groups = [table] if group is None else [sub for _, sub in table.groupby(group, sort=True)]
+    for ax, (cols, label) in zip(axes.flat, SWEEP_PANELS, strict=True):
+        present = [c for c in cols if c in table.columns]
+        if not present:
+            ax.set_visible(False)
+            continue
+        for k, sub in enumerate(groups):
+            sub = sub.sort_values(x)
+            ok = sub["feasible"].astype(bool)
+            color = "C0" if group is None else plt.cm.viridis(k / max(1, len(groups) - 1))
+            for col, style in zip(present, ("-", "--"), strict=False):
+                name = ("product" if style == "-" else "VSI discharge") if group is None else (
+                    f"{group} = {float(sub[group].iloc[0]):.3g}" if style == "-" else None)
+                ax.plot(sub[x], sub[col], style, lw=1.2, color=color, label=name)
+                ax.plot(sub[x][ok], sub[col][ok], "o", ms=3.5, color=color)
+                ax.plot(sub[x][~ok], sub[col][~ok], "o", ms=3.5, mfc="none", color=color)
+        if optimum is not None:
+            ax.axvline(optimum, color="k", ls=":", lw=1.0)
+        ax.set_xlabel(x)
+        ax.set_ylabel(label)
+        ax.grid(True, alpha=0.3)
+        if (group is None and len(present) > 1) or (group is not None and ax is axes.flat[0]):
+            ax.legend(fontsize=7)
+    fig.suptitle(title or f"What-if sweep over {x} (filled markers: meets spec and limits; "
+                          "dashed: VSI discharge)")
+    fig.tight_layout()
+    return fig
+
+
+def pareto_figure(front: Sequence[Evaluation], others: Sequence[Evaluation] = (),
+                  title: str = "Pareto set: energy vs filler vs yield") -> Figure:
+    """Energy (kWh/t) against filler (t/h), coloured by yield (t/h); ``others`` in grey."""
+    fig, ax = plt.subplots(figsize=(7, 4.8))
+
+    def xy(evs: Sequence[Evaluation]) -> tuple[list[float], list[float], list[float]]:
+        ok = [e for e in evs if math.isfinite(e.metrics.get("specific_energy_kwh_t", math.nan))]
+        return ([e.metrics["filler_tph"] for e in ok],
+                [e.metrics["specific_energy_kwh_t"] for e in ok],
+                [e.metrics["yield_tph"] for e in ok])
+
+    if others:
+        fx, fy, _ = xy(others)
+        ax.scatter(fx, fy, s=10, color="0.8", label="other feasible settings")
+    px, py, pc = xy(front)
+    sc = ax.scatter(px, py, c=pc, s=28, cmap="viridis", edgecolor="k", lw=0.3,
+                    label="Pareto set")
+    if pc:
+        fig.colorbar(sc, ax=ax, label="yield (t/h)")
+    ax.set_xlabel("filler made (t/h)")
+    ax.set_ylabel("specific energy (kWh/t of product)")
+    ax.grid(True, alpha=0.3)
+    ax.set_title(title)
+    ax.legend(fontsize=8)
+    return fig
+
+
+def result_table(res: OptimizationResult) -> pd.DataFrame:
+    """The chosen setting (and the current one, if known) side by side."""
+    cols = ["specific_energy_kwh_t", "filler_tph", "filler_pct", "yield_tph", "power_kw",
+            "P50_mm", "pct_below_4mm", "product_filler_pct", "spec_deviation_pp"]
+    rows = []
+    for label, ev in (("optimum" if res.feasible else "closest (infeasible)", res.best),
+                      ("current", res.baseline)):
+        if ev is None:
+            continue
+        row: dict[str, object] = {"setting": label}
+        row.update(ev.settings)
+        row["meets spec and limits"] = "yes" if ev.feasible else "no"
+        row.update({c: ev.metrics.get(c, np.nan) for c in cols})
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def add_optimization_section(sec: Section, res: OptimizationResult, name: str = "opt") -> None:
+    """Result table, misses, sweep plots (one or two variables) and the Pareto plot."""
+    (sec.paragraph if res.feasible else sec.note)(res.message)
+    sec.table(result_table(res), float_format="{:.4g}")
+    if not res.feasible:
+        miss = pd.DataFrame([{"requirement": k, "miss": v}
+                             for k, v in res.best.violations().items()])
+        sec.table(miss, float_format="{:.3g}",
+                  caption="How far the closest setting misses (pp of passing for the "
+                          "grading, t/h for the rate, relative excess for machine limits)")
+    names = [v.name for v in res.variables]
+    if len(names) <= 2:
+        table = evaluations_table(res.design, res.variables)
+        group = names[1] if len(names) == 2 else None
+        sec.figure(sweep_figure(table, names[0], group, res.best.settings[names[0]]),
+                   f"{name}_sweep")
+    if res.pareto is not None:
+        feasible = [e for e in res.evaluations if e.feasible]
+        sec.figure(pareto_figure(res.pareto, feasible), f"{name}_pareto")
+        cols = [*names, "specific_energy_kwh_t", "filler_tph", "yield_tph"]
+        front = evaluations_table(res.pareto, res.variables)
+        sec.table(front[[c for c in cols if c in front.columns]], float_format="{:.4g}",
+                  caption=f"Pareto set ({len(res.pareto)} settings)")
+
+
+def write_optimization_report(res: OptimizationResult, out_dir: str | Path,
+                              title: str = "vsikit optimisation") -> Path:
+    """Write ``out_dir/report.html`` with :func:`add_optimization_section`; return its path."""
+    rep = Report(title)
+    sec = rep.section(f"Objective: {res.objective}")
+    add_optimization_section(sec, res)
+    path = rep.write(out_dir)
+    plt.close("all")
+    return path

@@ -1,0 +1,95 @@
+"""``vsikit materials list|show|add|import|export|delete``: round trips through the CLI."""
+
+import json
+
+import pytest
+from typer.testing import CliRunner
+
+from vsikit.cli.main import app
+
+runner = CliRunner()
+
+
+@pytest.fixture(autouse=True)
+def db_path(tmp_path, monkeypatch):
+    path = tmp_path / "materials.sqlite"
+    monkeypatch.setenv("VSIKIT_DB", str(path))
+    return path
+
+
+def run(*args):
+    return runner.invoke(app, [str(a) for a in args])
+
+
+def test_list_and_show(db_path):
+    r = run("materials", "list", "--json")
+    assert r.exit_code == 0, r.stderr
+    out = json.loads(r.stdout)
+    assert out["count"] == 19 and out["database"].endswith(str(db_path))
+    assert out["schema_version"] == 2
+    r = run("materials", "list", "--rock-type", "granite", "--top-size-mm", 11.2, "--json")
+    assert [x["site"] for x in json.loads(r.stdout)["rocks"]] == ["Tierp", "Gävle", "Gävle"]
+    r = run("materials", "list")
+    assert r.exit_code == 0 and "19 rock(s)" in r.stdout and "Källered" in r.stdout
+    r = run("materials", "show", "Granite, Källered (16 mm)", "--json")
+    rock = json.loads(r.stdout)["rock"]
+    assert (rock["id"], rock["f_mat"], rock["provenance"]) == (13, 1.36, "published")
+    r = run("materials", "show", 13)
+    assert r.exit_code == 0 and "Källered" in r.stdout
+    r = run("materials", "show", "nothing")
+    assert r.exit_code == 2 and "'nothing'" in r.stderr
+
+
+def test_add_then_show_then_delete():
+    r = run("materials", "add", "--name", "Quarry X", "--rock-type", "granite", "--fmat", 1.4,
+            "--e0min", 18, "--alpha", 0.9, "--top-size-mm", 16, "--beta", 0, 1.4, -0.8, 0.4,
+            "--fit-rms-pct", 0.7, "--provenance", "calibrated", "--json")
+    assert r.exit_code == 0, r.stderr
+    added = json.loads(r.stdout)
+    assert added["id"] == 20 and added["rock"]["beta"] == [0.0, 1.4, -0.8, 0.4]
+    r = run("materials", "show", "Quarry X", "--json")
+    assert json.loads(r.stdout)["rock"]["fit_rms_pct"] == 0.7
+    r = run("materials", "add", "--name", "Quarry X", "--rock-type", "granite", "--fmat", 1.4,
+            "--e0min", 18, "--alpha", 0.9)
+    assert r.exit_code == 2 and "already exists" in r.stderr
+    r = run("materials", "add", "--name", "Y", "--rock-type", "granite", "--fmat", -1,
+            "--e0min", 18, "--alpha", 0.9)
+    assert r.exit_code == 2 and "f_mat" in r.stderr
+    r = run("materials", "delete", "Quarry X", "--json")
+    assert r.exit_code == 0 and json.loads(r.stdout)["deleted"]["id"] == 20
+    assert json.loads(run("materials", "list", "--json").stdout)["count"] == 19
+
+
+def test_export_import_round_trip(tmp_path):
+    out = tmp_path / "rocks.csv"
+    r = run("materials", "export", out, "--rock-type", "gneiss", "--json")
+    assert r.exit_code == 0, r.stderr
+    assert json.loads(r.stdout)["exported"] == 3
+    other = tmp_path / "other.sqlite"
+    r = run("materials", "import", out, "--db", other, "--json")
+    assert r.exit_code == 2 and "already exists" in r.stderr      # the other db is seeded too
+    r = run("materials", "import", out, "--db", other, "--replace", "--json")
+    assert r.exit_code == 0, r.stderr
+    assert json.loads(r.stdout)["imported"] == 3
+    text = out.read_text().replace("Gneiss, ", "Gneiss copy, ")
+    out.write_text(text)
+    r = run("materials", "import", out, "--db", other)
+    assert r.exit_code == 0 and "imported 3 rock(s)" in r.stdout
+    assert json.loads(run("materials", "list", "--db", other, "--json").stdout)["count"] == 22
+
+
+def test_bad_import_names_row_and_field_and_imports_nothing(tmp_path):
+    bad = tmp_path / "bad.csv"
+    bad.write_text("name,rock_type,f_mat,e0_min,alpha\nA,granite,1,17,0.9\n"
+                   "B,granite,1,17,zero point nine\nC,gneiss,1,18,0.9\n")
+    r = run("materials", "import", bad)
+    assert r.exit_code == 2
+    assert "bad.csv, row 3, field 'alpha': not a number" in r.stderr
+    assert json.loads(run("materials", "list", "--json").stdout)["count"] == 19
+
+
+def test_unusable_database_is_a_clean_error(tmp_path):
+    garbage = tmp_path / "garbage.sqlite"
+    garbage.write_bytes(b"not sqlite" * 200)
+    r = run("materials", "list", "--db", garbage)
+    assert r.exit_code == 2 and "garbage.sqlite" in r.stderr and "Traceback" not in r.stderr

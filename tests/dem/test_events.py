@@ -1,0 +1,147 @@
+"""Dump parsing and the event logic, on small synthetic dump files."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pyarrow.parquet as pq
+import pytest
+
+from vsikit.dem.event_files import merge_parts, read_events, truncate_parts
+from vsikit.dem.events import EventParser, read_dump
+
+HEAD = "ITEM: TIMESTEP\n{step}\nITEM: NUMBER OF {what}\n{n}\nITEM: BOX BOUNDS ff ff ff\n" \
+       "-1 1\n-1 1\n-1 1\n"
+DT = 1e-6
+
+
+def write_atoms(d: Path, step: int, rows: list[tuple]) -> None:
+    """rows: (id, x, y, z, vx, vy, vz, radius, mass)."""
+    text = HEAD.format(step=step, what="ATOMS", n=len(rows))
+    text += "ITEM: ATOMS id type x y z vx vy vz radius mass\n"
+    text += "".join(f"{r[0]} 1 " + " ".join(f"{v:.12g}" for v in r[1:]) + "\n" for r in rows)
+    (d / f"atoms.{step}").write_text(text)
+
+
+def wall_row(pid: int, mesh: int, centre: tuple, vel: tuple, wall_vel=(0, 0, 0),
+             normal=(-1.0, 0.0, 0.0), radius=0.005, delta=0.0) -> list[float]:
+    c = np.array(centre)
+    cp = c - np.array(normal) * (radius - delta)
+    return [*cp, *c, *wall_vel, *vel, mesh, 7, pid, 0, 0, 0, delta]
+
+
+def write_local(d: Path, kind: str, step: int, rows: list[list[float]]) -> None:
+    text = HEAD.format(step=step, what="ENTRIES", n=len(rows))
+    text += "ITEM: ENTRIES " + " ".join(f"c_x[{i}]" for i in range(1, 20)) + " \n"
+    text += "".join(" ".join(f"{v:.9g}" for v in r) + " \n" for r in rows)
+    (d / f"{kind}.{step}").write_text(text)
+
+
+@pytest.fixture
+def run_dir(tmp_path: Path) -> Path:
+    (tmp_path / "dumps").mkdir()
+    return tmp_path
+
+
+def test_read_dump_of_an_empty_local_dump(run_dir: Path) -> None:
+    write_local(run_dir / "dumps", "wall", 5, [])
+    step, rows = read_dump(run_dir / "dumps" / "wall.5")
+    assert step == 5 and rows.shape[0] == 0
+
+
+def test_a_new_contact_key_is_one_collision(run_dir: Path) -> None:
+    d = run_dir / "dumps"
+    m = 2700 * 4 / 3 * np.pi * 0.005**3
+    write_atoms(d, 0, [(1, 0.4, 0, 0, 60, 0, 0, 0.005, m), (2, 0.1, 0, 0, 0, 0, 0, 0.005, m)])
+    # particle 1 hits the bed (mesh 1) for three dumps, leaves, hits again; rotor contact of 2
+    for step in (5, 10, 15):
+        write_local(d, "wall", step, [wall_row(1, 1, (0.4, 0, 0), (60, 8, 0)),
+                                      wall_row(2, 0, (0.1, 0, 0), (0, 3, 0))])
+    write_local(d, "wall", 20, [])
+    write_local(d, "wall", 25, [wall_row(1, 1, (0.4, 0, 0), (-20, 0, 0))])
+    write_local(d, "wall", 30, [])
+    parser = EventParser(run_dir, {0: "particle-rotor", 1: "particle-bed"}, DT)
+    parser.process(final=True)
+    parser.close()
+    merge_parts(run_dir)
+    ev = read_events(run_dir).sort_values(["step", "id1"])
+    assert ev[["step", "id1", "kind"]].values.tolist() == [
+        [5, 1, "particle-bed"], [5, 2, "particle-rotor"], [25, 1, "particle-bed"]]
+    first = ev.iloc[0]
+    assert first["normal_speed_m_s"] == pytest.approx(60.0)
+    assert first["tangential_speed_m_s"] == pytest.approx(8.0)
+    assert first["energy_j"] == pytest.approx(0.5 * m * (60**2 + 8**2))
+    assert first["specific_energy_j_kg"] == pytest.approx(0.5 * (60**2 + 8**2))
+    assert first["radius_m"] == pytest.approx(0.405) and first["time_s"] == pytest.approx(5e-6)
+    assert first["diameter1_m"] == pytest.approx(0.01) and np.isnan(first["diameter2_m"])
+    assert not list(d.iterdir()), "parsed dumps must be deleted"
+
+
+def test_pair_events_use_reduced_mass_and_ignore_id_order(run_dir: Path) -> None:
+    d = run_dir / "dumps"
+    m1, m2 = 1e-3, 3e-3
+    write_atoms(d, 0, [(1, 0, 0, 0, 0, 0, 0, 0.005, m1), (2, 0.01, 0, 0, 0, 0, 0, 0.007, m2)])
+    row12 = [0, 0, 0, 0.012, 0, 0, 10, 0, 0, -2, 0, 0, 1, 2, 0, 0, 0, 0, 0]
+    row21 = [0.012, 0, 0, 0, 0, 0, -2, 0, 0, 10, 0, 0, 2, 1, 0, 0, 0, 0, 0]
+    write_local(d, "pair", 5, [row12])
+    write_local(d, "pair", 10, [row21, row21])  # same contact, other order and duplicated
+    parser = EventParser(run_dir, {}, DT)
+    parser.process(final=True)
+    parser.close()
+    ev = read_events(run_dir)
+    assert len(ev) == 1
+    e = ev.iloc[0]
+    mu = m1 * m2 / (m1 + m2)
+    assert e["kind"] == "particle-particle"
+    assert e["normal_speed_m_s"] == pytest.approx(12.0)
+    assert e["energy_j"] == pytest.approx(0.5 * mu * 144)
+    assert e["specific_energy_j_kg"] == pytest.approx(0.5 * mu * 144 / (m1 + m2))
+    assert e["x_m"] == pytest.approx(0.005)  # on the line of centres, at particle 1's surface
+
+
+def test_newest_dump_waits_and_sizes_resolve_later(run_dir: Path) -> None:
+    d = run_dir / "dumps"
+    write_local(d, "wall", 5, [wall_row(3, 0, (0.1, 0, 0), (1, 0, 0))])  # size not yet known
+    write_atoms(d, 10, [(3, 0.1, 0, 0, 1, 0, 0, 0.004, 7e-4)])
+    write_local(d, "wall", 10, [wall_row(3, 0, (0.1, 0, 0), (1, 0, 0))])
+    parser = EventParser(run_dir, {0: "particle-rotor"}, DT)
+    assert parser.process() == 1  # only step 5: step 10 may still be being written
+    assert (d / "wall.10").exists() and (d / "atoms.10").exists()
+    assert parser.process(final=True) == 2
+    parser.close()
+    ev = read_events(run_dir)
+    assert len(ev) == 1 and ev.iloc[0]["mass1_kg"] == pytest.approx(7e-4)
+
+
+def test_lag_correction_recovers_the_touch_speed(run_dir: Path) -> None:
+    d = run_dir / "dumps"
+    r, rho, e_mod = 0.005, 2700.0, 5e9
+    m = rho * 4 / 3 * np.pi * r**3
+    write_atoms(d, 0, [(1, 0.4, 0, 0, 50, 0, 0, r, m)])
+    # overlap 1e-5 m with 40 m/s left: the Hertz energy stored says the touch was faster
+    write_local(d, "wall", 5, [wall_row(1, 0, (0.4, 0, 0), (40, 0, 0), delta=1e-5)])
+    parser = EventParser(run_dir, {0: "particle-bed"}, DT, contact=(e_mod, 0.25, 0.999, 2e-5))
+    parser.process(final=True)
+    parser.close()
+    v = read_events(run_dir).iloc[0]["normal_speed_m_s"]
+    e_star = e_mod / (2 * (1 - 0.25**2))
+    elastic = np.sqrt(40**2 + 16 / 15 * e_star * np.sqrt(r) * 1e-5**2.5 / m)
+    assert v == pytest.approx(elastic, rel=2e-3)  # nearly undamped: energy conservation
+
+
+def test_many_dumps_stream_in_row_groups_and_truncate(run_dir: Path) -> None:
+    d = run_dir / "dumps"
+    write_atoms(d, 0, [(i, 0.3, 0, 0, 0, 0, 0, 0.005, 1e-3) for i in range(1, 41)])
+    for k in range(1, 41):  # each dump a new set of contacts
+        ids = range(1, 41) if k % 2 else range(1, 21)
+        write_local(d, "wall", 5 * k, [wall_row(i, 0, (0.3, 0, 0), (5, 0, 0)) for i in ids])
+    parser = EventParser(run_dir, {0: "particle-bed"}, DT, flush_rows=100)
+    parser.process(final=True)
+    parser.close()
+    part = next((run_dir / "events").glob("part-*.parquet"))
+    assert pq.ParquetFile(part).num_row_groups > 1
+    n = len(read_events(run_dir))
+    assert n == 40 + 19 * 20  # odd dumps bring back ids 21-40
+    truncate_parts(run_dir, 50)
+    assert read_events(run_dir)["step"].max() <= 50

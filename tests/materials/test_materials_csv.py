@@ -1,0 +1,84 @@
+import pytest
+
+from vsikit.errors import InputError
+from vsikit.materials import MaterialDatabase, import_rocks_csv, read_rocks_csv, write_rocks_csv
+
+HEADER = "name,rock_type,site,top_size_mm,f_mat,e0_min,alpha,provenance,fit_rms_pct\n"
+GOOD = ("Site A granite,granite,Site A,16,1.4,18.0,0.9,calibrated,0.8\n"
+        "Site B gneiss,gneiss,Site B,,0.8,19.5,0.92,estimated,\n")
+
+
+def test_export_import_round_trip(db_path, tmp_path):
+    out = tmp_path / "rocks.csv"
+    with MaterialDatabase.open(db_path) as db:
+        recs = db.list()
+        write_rocks_csv(recs, out)
+    with MaterialDatabase.open(tmp_path / "other.sqlite", seed=False) as other:
+        ids = import_rocks_csv(other, out)
+        back = other.list()
+    assert len(ids) == 19
+    for a, b in zip(recs, back, strict=True):
+        assert a.as_dict() == b.as_dict()   # ids 1..19 match too, times are kept
+
+
+@pytest.mark.parametrize(("row", "line", "field", "message"), [
+    ("Bad,granite,X,16,1.4,eighteen,0.9,calibrated,\n", 3, "e0_min", "not a number"),
+    ("Bad,granite,X,16,-1.4,18,0.9,calibrated,\n", 3, "f_mat", ">= 0"),
+    ("Bad,,X,16,1.4,18,0.9,calibrated,\n", 3, "rock_type", "empty"),
+    ("Bad,granite,X,16,1.4,18,0.9,guessed,\n", 3, "provenance", "must be one of"),
+    ("Bad,granite,X,-4,1.4,18,0.9,calibrated,\n", 3, "top_size_mm", "positive"),
+    ("Bad,granite,X,16,1.4,,0.9,calibrated,\n", 3, "e0_min", "missing"),
+    ("Site A granite,granite,X,16,1.4,18,0.9,calibrated,\n", 3, "name", "repeats row 2"),
+])
+def test_one_bad_row_imports_nothing_and_is_named(db_path, tmp_path, row, line, field,
+                                                  message):
+    path = tmp_path / "in.csv"
+    rows = GOOD.splitlines(keepends=True)
+    path.write_text(HEADER + rows[0] + row + rows[1])
+    with MaterialDatabase.open(db_path) as db:
+        with pytest.raises(InputError) as info:
+            import_rocks_csv(db, path)
+        assert len(db.list()) == 19
+    err = info.value
+    assert (err.file, err.row, err.field) == (str(path), line, field)
+    assert message in str(err)
+    assert f"row {line}, field '{field}'" in str(err)
+
+
+def test_name_already_in_the_database_names_the_row(db_path, tmp_path):
+    path = tmp_path / "in.csv"
+    path.write_text(HEADER + GOOD + "\n"
+                    "\"Granite, Tierp (11.2 mm)\",granite,Tierp,11.2,2,17,0.9,calibrated,\n")
+    with MaterialDatabase.open(db_path) as db:
+        with pytest.raises(InputError) as info:
+            import_rocks_csv(db, path)
+        assert len(db.list()) == 19
+        assert info.value.row == 5 and info.value.field == "name"   # blank row 4 is skipped
+        ids = import_rocks_csv(db, path, replace=True)
+        assert ids[-1] == db.get("Granite, Tierp (11.2 mm)").id == 9
+        assert db.get(9).f_mat == 2.0 and len(db.list()) == 21
+
+
+def test_header_problems(tmp_path):
+    path = tmp_path / "in.csv"
+    path.write_text("name,rock_type,f_mat,e0_min,alpha,colour\nA,granite,1,17,0.9,red\n")
+    with pytest.raises(InputError, match="row 1, field 'colour': unknown column"):
+        read_rocks_csv(path)
+    path.write_text("name,rock_type,f_mat,e0_min\nA,granite,1,17\n")
+    with pytest.raises(InputError, match="field 'alpha': missing column"):
+        read_rocks_csv(path)
+    path.write_text("name,rock_type,f_mat,e0_min,alpha\nA,granite,1,17\n")
+    with pytest.raises(InputError, match="row 2: 4 values for 5 columns"):
+        read_rocks_csv(path)
+    with pytest.raises(InputError, match="file not found"):
+        read_rocks_csv(tmp_path / "missing.csv")
+
+
+def test_semicolons_quotes_and_defaults(tmp_path):
+    path = tmp_path / "in.csv"
+    path.write_text('\ufeffname;rock_type;f_mat;e0_min;alpha;notes\n'
+                    'A;granite;1.0;17;0.9;x\n'
+                    'B;gneiss;0.5;20;0.95;"two\nlines"\n', encoding="utf-8")
+    a, b = read_rocks_csv(path)
+    assert (a.name, a.f_mat, a.provenance, a.notes) == ("A", 1.0, "calibrated", "x")
+    assert b.notes == "two\nlines"

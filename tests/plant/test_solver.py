@@ -1,0 +1,135 @@
+"""The solver: closed loops converge, mass closes, the recycle matches a direct solve."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from plant_cases import HARD_ROCK_PLANT, SAND_PLANT, cone_circuit
+
+from vsikit.breakage import RockParameters
+from vsikit.plant import load_flowsheet, recycle_structure, solve
+from vsikit.plant.units import FeedSource, Product, Screen
+from vsikit.psd import SizeGrid
+from vsikit.vsi import VSICrusher
+
+
+@pytest.mark.parametrize("path", [SAND_PLANT, HARD_ROCK_PLANT], ids=["sand", "hard_rock"])
+@pytest.mark.parametrize("method", ["wegstein", "substitution"])
+def test_examples_converge_and_conserve_mass(path: object, method: str) -> None:
+    fs = load_flowsheet(path)  # type: ignore[arg-type]
+    res = solve(fs, method=method)
+    assert res.converged, res.message
+    assert res.mass_balance_error < 1e-9
+    for u in res.units.values():
+        assert u.mass_balance_error < 1e-9, u.name
+    fresh = sum(res.streams[c.stream_name].tph for n in fs.feed_units for c in fs.outlets(n))
+    assert sum(p.tph for p in res.products.values()) == pytest.approx(fresh, rel=1e-9)
+    assert res.circulating_loads and all(v > 1.0 for v in res.circulating_loads.values())
+
+
+def test_wegstein_needs_fewer_iterations_and_agrees() -> None:
+    fs = load_flowsheet(HARD_ROCK_PLANT)
+    w, s = solve(fs), solve(fs, method="substitution")
+    assert w.iterations < s.iterations
+    for name, stream in w.streams.items():
+        assert stream.tph == pytest.approx(s.streams[name].tph, rel=1e-8, abs=1e-8)
+
+
+def test_sand_plant_recycle_matches_an_independent_fixed_point() -> None:
+    """x = r T1 A (f + x), solved directly with the core VSI and Plitt's formula."""
+    fs = load_flowsheet(SAND_PLANT)
+    res = solve(fs)
+    g: SizeGrid = fs.grid
+    f = res.streams["feed.out"].stream.class_tph
+    vsi = VSICrusher(0.255, 70.0, RockParameters(1.36, 15.45, 0.85))
+    a = np.column_stack([vsi.product_fractions(g, e, [70.0])[0] for e in np.eye(g.n_classes)])
+    t1 = 1.0 - np.exp(-0.693 * (g.representative_mm / (0.95 * 8.0)) ** 6.0)
+    r = 0.5
+    m = r * t1[:, None] * a
+    x = np.linalg.solve(np.eye(g.n_classes) - m, m @ f)
+    got = res.streams["recycle_split.out2"].stream.class_tph
+    np.testing.assert_allclose(got, x, rtol=1e-8, atol=1e-9 * f.sum())
+    assert res.circulating_loads["recycle_split.out2"] == pytest.approx(
+        100.0 * x.sum() / f.sum(), rel=1e-8)
+
+
+def test_cone_circuit_recycle_matches_an_independent_fixed_point() -> None:
+    fs = cone_circuit()
+    res = solve(fs)
+    g = fs.grid
+    f = res.streams["feed.out"].stream.class_tph
+    cone = fs.units["cone"]
+    scr = fs.units["screen"]
+    assert isinstance(scr, Screen)
+    t = scr.partitions(g)[0]
+    xm = cone.product_matrix(g)  # type: ignore[attr-defined]
+    # recycle y = X T (f + y)  (screen oversize through the cone)
+    m = xm * t[None, :]
+    y = np.linalg.solve(np.eye(g.n_classes) - m, m @ f)
+    np.testing.assert_allclose(res.streams["cone.product"].stream.class_tph, y, rtol=1e-8,
+                               atol=1e-9 * f.sum())
+    assert res.converged and res.mass_balance_error < 1e-9
+
+
+def test_loop_that_cannot_close_is_reported_with_the_growing_stream() -> None:
+    # the cone's K1 (40 mm) lies above the screen's coarse classes: they return forever
+    fs = cone_circuit(css_mm=50.0, aperture_mm=4.0, max_iterations=200)
+    for method in ("wegstein", "substitution"):
+        res = solve(fs, method=method)
+        assert not res.converged
+        assert res.iterations < 200
+        assert res.growing_stream == "cone.product"      # the loop's tear stream
+        assert "unreachable" in res.message and "'cone.product'" in res.message
+        assert "mix -> screen -> cone -> mix" in res.message
+        assert res.streams["cone.product"].tph > res.fresh_feed_tph
+        assert res.to_dict()["converged"] is False
+
+
+def test_iteration_limit_is_reported() -> None:
+    fs = cone_circuit(max_iterations=3)
+    res = solve(fs)
+    assert not res.converged and "iteration limit (3)" in res.message
+    assert res.iterations == 3
+
+
+def test_open_circuit_solves_in_one_pass() -> None:
+    from vsikit.plant import Flowsheet
+
+    fs = Flowsheet.build([FeedSource(name="f", rate_tph=80, x63_mm=5, rr_n=1),
+                          Screen(name="s", apertures_mm=(2.0,)), Product(name="a"),
+                          Product(name="b")],
+                         ["f.out -> s.feed", "s.over -> a.feed", "s.under -> b.feed"])
+    res = solve(fs)
+    assert res.converged and res.iterations == 1 and res.tear_streams == []
+    assert res.products["a"].tph + res.products["b"].tph == pytest.approx(80.0, rel=1e-12)
+
+
+def test_tears_break_both_loops_of_the_hard_rock_plant() -> None:
+    fs = load_flowsheet(HARD_ROCK_PLANT)
+    rs = recycle_structure(fs)
+    assert sorted(c.stream_name for c in rs.tears) == ["cone.product", "sand_screen.over1"]
+    assert rs.order[0] == "rom" and rs.order.index("scalp") < rs.order.index("vsi")
+
+
+def test_result_json_has_the_contract_fields() -> None:
+    res = solve(load_flowsheet(SAND_PLANT))
+    d = res.to_dict()
+    for key in ("converged", "iterations", "streams", "units", "mass_balance_error"):
+        assert key in d
+    s = d["streams"]["screen.under"]
+    assert {"tph", "P80_mm", "passing_pct"} <= set(s)
+    assert d["units"]["vsi"]["power_kW"] > 0 and d["units"]["feed"]["power_kW"] == 0
+    # the conveyor is a sampling point: its belt cut is the stream it carries
+    assert d["units"]["belt"]["sample_P80_mm"] == pytest.approx(d["streams"]["belt.out"]["P80_mm"])
+    assert res.products["sand_0_4"].psd.mass_flow_tph == pytest.approx(res.products[
+        "sand_0_4"].tph)
+    assert all(c["met"] for c in res.product_checks["sand_0_4"])
+
+
+def test_overloaded_screen_is_a_capacity_violation() -> None:
+    fs = load_flowsheet(SAND_PLANT).with_settings({"screen.area_m2": 4.0})
+    res = solve(fs)
+    assert res.converged
+    assert res.capacity_violations["screen"] > 1.0
+    assert any("overloaded" in w for w in res.warnings)
+    assert res.mass_balance_error < 1e-9
