@@ -35,7 +35,8 @@ PREDICT_HELP = """Predict a VSI's product PSD from a feed PSD, the rotor and the
 
 The feed is a CSV with header `sieve_mm,passing_pct` (or an Excel sheet of that shape).
 Energies come from the rotor's exit velocity (frictionless by default) unless
---impact-energy-j-kg sets one energy for every class.
+--impact-energy-j-kg sets one energy for every class, or --energy-table takes the
+distribution of impact energies per size class from a DEM energy table.
 
 Examples:
 
@@ -134,6 +135,9 @@ def predict(
         "--top-size-mm", help="With --rock-type: only rocks of a top size near this.")] = None,
     db: Annotated[str | None, typer.Option(
         "--db", help="Material database URL or SQLite file (default: $VSIKIT_DB).")] = None,
+    energy_table: Annotated[Path | None, typer.Option(
+        "--energy-table", help="DEM energy table (from `vsikit dem table`) as energy source.")
+    ] = None,
 ) -> None:
     """Predict a VSI product PSD."""
     with user_errors():
@@ -145,7 +149,7 @@ def predict(
             if material is not None or fmat is not None or e0min is not None or alpha is not None:
                 raise InputError("--rock-type takes the rocks from the database; drop "
                                  "--material/--fmat/--e0min/--alpha", field="rock_type")
-            source = build_energy_source(impact_energy, friction, bed_angle)
+            source = build_energy_source(impact_energy, friction, bed_angle, energy_table)
             band = cm.band_prediction(read_psd(feed).with_mass_flow(feed_rate), rock_type,
                                       top_size, db, rotor_radius_m, tip_speed, source, impacts)
             band_out = cm.band_summary(band, rock_type, plot)
@@ -165,7 +169,7 @@ def predict(
                 raise InputError(f"missing rock parameters (or --material/--rock-type): "
                                  f"{', '.join(missing)}", field=missing[0].lstrip("-"))
             rock = RockParameters(fmat, e0min, alpha, beta)
-        source = build_energy_source(impact_energy, friction, bed_angle)
+        source = build_energy_source(impact_energy, friction, bed_angle, energy_table)
         vsi = VSICrusher(rotor_radius_m, tip_speed, rock, energy_source=source, impacts=impacts)
         feed_psd = read_psd(feed)
         if feed_rate is not None:
