@@ -85,16 +85,21 @@ def test_wall_impact_energy_scales_with_tip_speed_squared(channels: dict) -> Non
 def tiny(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, list]:
     case = load_case(EXAMPLES / "tiny_ci.toml")
     run_dir = build_run(case, tmp_path_factory.mktemp("tiny") / "run")
-    results = [run_case(run_dir, n_ranks=2, max_wall_s=6.0)]
-    if results[0].status == "interrupted":
-        results.append(run_case(run_dir, n_ranks=2))
+    # stop the run by its wall-clock limit and resume it, with a growing limit so that a
+    # busy machine still gets past the first restart file
+    results = []
+    for attempt in range(1, 30):
+        results.append(run_case(run_dir, n_ranks=2, max_wall_s=2.0 * attempt))
+        if results[-1].status == "complete":
+            break
     return run_dir, results
 
 
 def test_tiny_case_runs_resumes_and_counts_each_collision_once(tiny: tuple) -> None:
     run_dir, results = tiny
-    assert results[0].status == "interrupted", "the 6 s limit must stop the first call"
-    assert results[-1].status == "complete" and results[-1].resumed_from_step
+    assert results[0].status == "interrupted", "the 2 s limit must stop the first call"
+    assert results[-1].status == "complete"
+    assert any(r.resumed_from_step for r in results[1:]), "no call resumed from a restart"
     assert read_status(run_dir)["status"] == "complete"
     assert not list((run_dir / "dumps").iterdir())
     ev = read_events(run_dir)

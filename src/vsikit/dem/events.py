@@ -19,8 +19,9 @@ Pair events carry the reduced-mass energy ``0.5 mu v_rel^2`` and the mass-specif
 
 from __future__ import annotations
 
+import io
 import json
-import re
+import os
 from pathlib import Path
 
 import numpy as np
@@ -43,7 +44,6 @@ EVENT_SCHEMA = pa.schema([
     ("radius_m", pa.float64()), ("height_m", pa.float64()),
 ])
 
-_DUMP = re.compile(r"^(wall|pair|atoms)\.(\d+)$")
 _ORDER = {"atoms": 0, "wall": 1, "pair": 2}
 
 
@@ -58,23 +58,44 @@ def read_dump(path: str | Path) -> tuple[int, NDArray[np.float64]]:
     >>> step, rows.tolist()
     (10, [[1.5, 2.0]])
     """
-    text = Path(path).read_text()
-    head, _, body = text.partition("ITEM: ENTRIES" if "ITEM: ENTRIES" in text else "ITEM: ATOMS")
-    lines = head.split("\n")
-    step = int(lines[1])
-    ncol_line, _, data = body.partition("\n")
-    ncol = len(ncol_line.split())
-    values = np.array(data.split(), dtype=np.float64)
-    if ncol == 0 or values.size == 0:
-        return step, np.empty((0, max(ncol, 1)))
-    return step, values.reshape(-1, ncol)
+    with open(path, "rb") as fh:
+        step, ncol, data = _split_dump(fh.read())
+    return step, _parse_rows(data, ncol)
 
 
-def _first_new(keys: NDArray[np.int64], prev: NDArray[np.int64]) -> NDArray[np.intp]:
-    """Row indices of the first record of each key absent from ``prev`` (sorted)."""
-    uniq, first = np.unique(keys, return_index=True)
-    new = ~np.isin(uniq, prev, assume_unique=True)
-    return np.sort(first[new])
+def _split_dump(raw: bytes) -> tuple[int, int, bytes]:
+    """Step, number of columns and the data block of one dump file's bytes."""
+    mark = raw.find(b"ITEM: ENTRIES")
+    if mark < 0:
+        mark = raw.find(b"ITEM: ATOMS")
+    step = int(raw.split(b"\n", 2)[1])
+    eol = raw.find(b"\n", mark)
+    ncol = len(raw[mark:eol].split()) - 2
+    data = raw[eol + 1:]
+    return step, ncol, data if data.strip() else b""
+
+
+def _parse_rows(data: bytes, ncol: int) -> NDArray[np.float64]:
+    """Rows ``(n, ncol)`` of whitespace-separated numbers (C parser for large blocks)."""
+    if ncol <= 0 or not data:
+        return np.empty((0, max(ncol, 1)))
+    if len(data) < 20_000:  # small blocks: numpy has far less overhead per call
+        return np.array(data.split(), dtype=np.float64).reshape(-1, ncol)
+    frame = pd.read_csv(io.BytesIO(data), sep=" ", header=None, usecols=range(ncol),
+                        dtype=np.float64, engine="c")
+    return frame.to_numpy()
+
+
+def _first_new(keys: NDArray[np.int64], prev: frozenset[int]) -> tuple[list[int], frozenset]:
+    """Row indices of the first record of each key absent from ``prev``, and the key set."""
+    seen: set[int] = set()
+    new: list[int] = []
+    for i, k in enumerate(keys.tolist()):
+        if k not in seen:
+            seen.add(k)
+            if k not in prev:
+                new.append(i)
+    return new, frozenset(seen)
 
 
 class EventParser:
@@ -99,14 +120,19 @@ class EventParser:
     exit_radius_m:
         Record each particle's velocity at the first atoms dump beyond this radius (its
         exit from the rotor); None: not recorded.
+    flush_rows, batch_files:
+        Rows buffered before a Parquet row group is written, and dump files read and parsed
+        together: with the last dump's contact keys and one entry per particle, these
+        bound the parser's memory whatever the run length.
     """
 
     def __init__(self, run_dir: str | Path, mesh_kinds: dict[int, str], time_step_s: float,
                  snapshot_every: int = 0, part: int = 0, flush_rows: int = 50_000,
                  contact: tuple[float, float, float, float] | None = None,
-                 exit_radius_m: float | None = None) -> None:
+                 exit_radius_m: float | None = None, batch_files: int = 256) -> None:
         self.run_dir = Path(run_dir)
         self.contact = contact
+        self.batch_files = batch_files
         self.exit_radius_m = exit_radius_m
         self.mesh_kinds = mesh_kinds
         self.dt = time_step_s
@@ -120,8 +146,8 @@ class EventParser:
         self._pending: list[dict[str, NDArray]] = []
         self._raw: list[dict[str, NDArray]] = []
         self._raw_rows = 0
-        self.prev_wall = np.empty(0, dtype=np.int64)
-        self.prev_pair = np.empty(0, dtype=np.int64)
+        self.prev_wall: frozenset[int] = frozenset()
+        self.prev_pair: frozenset[int] = frozenset()
         self.snapshots: dict[int, tuple[list[int], list[int]]] = {}
         self.radius = np.full(1024, np.nan)
         self.mass = np.full(1024, np.nan)
@@ -188,15 +214,15 @@ class EventParser:
     # -- contacts -------------------------------------------------------------------------
     def _wall(self, step: int, rows: NDArray[np.float64]) -> None:
         if rows.size == 0:
-            self.prev_wall = np.empty(0, dtype=np.int64)
+            self.prev_wall = frozenset()
             return
         mesh = rows[:, 12].astype(np.int64)
         pid = rows[:, 14].astype(np.int64)
         keys = mesh * 1_000_000_000 + pid
-        idx = _first_new(keys, self.prev_wall)
-        self.prev_wall = np.unique(keys)
-        if idx.size == 0:
+        new, self.prev_wall = _first_new(keys, self.prev_wall)
+        if not new:
             return
+        idx = np.asarray(new)
         r = rows[idx]
         normal = r[:, 3:6] - r[:, 0:3]
         normal /= np.maximum(np.linalg.norm(normal, axis=1, keepdims=True), 1e-300)
@@ -206,16 +232,16 @@ class EventParser:
 
     def _pair(self, step: int, rows: NDArray[np.float64]) -> None:
         if rows.size == 0:
-            self.prev_pair = np.empty(0, dtype=np.int64)
+            self.prev_pair = frozenset()
             return
         a = rows[:, 12].astype(np.int64)
         b = rows[:, 13].astype(np.int64)
         lo, hi = np.minimum(a, b), np.maximum(a, b)
         keys = lo * 1_000_000_000 + hi
-        idx = _first_new(keys, self.prev_pair)
-        self.prev_pair = np.unique(keys)
-        if idx.size == 0:
+        new, self.prev_pair = _first_new(keys, self.prev_pair)
+        if not new:
             return
+        idx = np.asarray(new)
         r = rows[idx]
         normal = r[:, 0:3] - r[:, 3:6]
         dist = np.maximum(np.linalg.norm(normal, axis=1, keepdims=True), 1e-300)
@@ -308,43 +334,76 @@ class EventParser:
         self._buffer, self._buffered = [], 0
 
     # -- files ----------------------------------------------------------------------------
+    def _process_batch(self, batch: list[tuple[int, int, str, str]]) -> int:
+        """Read a batch of dump files, parse each kind's numbers in one pass, dispatch."""
+        pieces = []
+        for step, _, kind, path in batch:
+            with open(path, "rb") as fh:
+                _, ncol, data = _split_dump(fh.read())
+            pieces.append((step, kind, ncol, data))
+        parsed: dict[int, NDArray[np.float64]] = {}
+        for kind in ("wall", "pair"):
+            idx = [i for i, p in enumerate(pieces) if p[1] == kind and p[3]]
+            if not idx:
+                continue
+            ncol = pieces[idx[0]][2]
+            blocks = [pieces[i][3] if pieces[i][3].endswith(b"\n") else pieces[i][3] + b"\n"
+                      for i in idx]
+            counts = [blk.count(b"\n") for blk in blocks]
+            rows = _parse_rows(b"".join(blocks), ncol)
+            if len(rows) != sum(counts):  # unexpected layout: parse file by file
+                for i in idx:
+                    parsed[i] = _parse_rows(pieces[i][3], ncol)
+                continue
+            for i, part in zip(idx, np.split(rows, np.cumsum(counts)[:-1]), strict=True):
+                parsed[i] = part
+        handlers = {"atoms": self._atoms, "wall": self._wall, "pair": self._pair}
+        for i, (step, kind, ncol, data) in enumerate(pieces):
+            if kind == "atoms":
+                rows = _parse_rows(data, ncol)
+            else:
+                rows = parsed.get(i, np.empty((0, max(ncol, 1))))
+            self.n_records += len(rows)
+            handlers[kind](step, rows)
+            if kind == "pair" and self.snapshot_every and step % self.snapshot_every == 0:
+                self.snapshots[step] = (sorted(self.prev_wall), sorted(self.prev_pair))
+                for old in sorted(self.snapshots)[:-2]:
+                    del self.snapshots[old]
+        for *_, path in batch:
+            os.unlink(path)
+        return len(batch)
+
     def process(self, final: bool = False) -> int:
         """Parse and delete every complete dump (all of them when ``final``); return count.
 
         While the engine runs, the newest dump step may still be being written, so only
         steps below it are taken.
         """
-        dump_dir = self.run_dir / "dumps"
+        dump_dir = os.path.join(self.run_dir, "dumps")
+        if not os.path.isdir(dump_dir):
+            return 0
         found = []
-        for p in dump_dir.iterdir() if dump_dir.is_dir() else ():
-            m = _DUMP.match(p.name)
-            if m:
-                found.append((int(m.group(2)), _ORDER[m.group(1)], m.group(1), p))
+        for name in os.listdir(dump_dir):
+            prefix, _, suffix = name.partition(".")
+            if prefix in _ORDER and suffix.isdigit():
+                found.append((int(suffix), _ORDER[prefix], prefix, os.path.join(dump_dir, name)))
         if not found:
             return 0
         newest = max(f[0] for f in found)
         found.sort()
+        if not final:
+            found = [f for f in found if f[0] < newest]
         count = 0
-        for step, _, kind, path in found:
-            if step >= newest and not final:
-                break
-            _, rows = read_dump(path)
-            self.n_records += len(rows)
-            getattr(self, f"_{kind}")(step, rows)
-            if kind == "pair" and self.snapshot_every and step % self.snapshot_every == 0:
-                self.snapshots[step] = (self.prev_wall.tolist(), self.prev_pair.tolist())
-                for old in sorted(self.snapshots)[:-2]:
-                    del self.snapshots[old]
-            path.unlink()
-            count += 1
+        for start in range(0, len(found), self.batch_files):
+            count += self._process_batch(found[start:start + self.batch_files])
         self._drain()
         self.n_dumps += count
         return count
 
     def restore(self, snapshot: tuple[list[int], list[int]]) -> None:
         """Contact keys active at the restart step (from :meth:`state`)."""
-        self.prev_wall = np.asarray(snapshot[0], dtype=np.int64)
-        self.prev_pair = np.asarray(snapshot[1], dtype=np.int64)
+        self.prev_wall = frozenset(int(k) for k in snapshot[0])
+        self.prev_pair = frozenset(int(k) for k in snapshot[1])
 
     def close(self) -> None:
         """Write the last rows, the per-particle table and the final particle snapshot."""

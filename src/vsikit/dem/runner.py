@@ -142,10 +142,12 @@ def run_case(run_dir: str | Path, n_ranks: int = 1, max_wall_s: float | None = N
     status = read_status(run_dir)
     restarts = _restarts(run_dir)
     resume_step: int | None = None
-    if (not fresh and status.get("status") == "interrupted" and restarts
-            and case.stage != "channel"):
-        resume_step = max(s for s in restarts if s <= status.get("last_step", 0)) \
-            if any(s <= status.get("last_step", 0) for s in restarts) else None
+    snapshots = status.get("snapshots", {})
+    if not fresh and status.get("status") == "interrupted" and case.stage != "channel":
+        # the newest restart whose open contacts the parser recorded: it recorded them
+        # from a dump older than the newest one, so that restart file was complete
+        usable = [s for s in restarts if str(s) in snapshots]
+        resume_step = max(usable) if usable else None
     if resume_step is None:
         _clean(run_dir)
         script = "in.vsi"
@@ -169,9 +171,7 @@ def run_case(run_dir: str | Path, n_ranks: int = 1, max_wall_s: float | None = N
     if resume_step is not None:
         if (run_dir / "particles.parquet").exists():
             parser.load_particles(pd.read_parquet(run_dir / "particles.parquet"))
-        snap = status.get("snapshots", {}).get(str(resume_step))
-        if snap:
-            parser.restore(snap)
+        parser.restore(snapshots[str(resume_step)])
     log, screen = run_dir / "log.lammps", run_dir / "screen.txt"
     log.unlink(missing_ok=True)
     cmd = engine.command(script, n_ranks, log.name, screen.name)
@@ -182,38 +182,52 @@ def run_case(run_dir: str | Path, n_ranks: int = 1, max_wall_s: float | None = N
     particles = 0
     offset = 0
     interrupted = False
-    with open(run_dir / "engine_stdout.txt", "w") as out:
-        proc = subprocess.Popen(cmd, cwd=run_dir, stdout=out, stderr=subprocess.STDOUT,
-                                start_new_session=True)
-        try:
-            while proc.poll() is None:
-                time.sleep(poll_s)
-                if log.exists():
-                    with open(log) as fh:
-                        fh.seek(offset)
-                        chunk = fh.read()
-                        offset = fh.tell()
-                    for line in chunk.splitlines():
-                        m = _THERMO.match(line)
-                        if m:
-                            last_step, particles = int(m.group(1)), int(m.group(2))
-                    if progress is not None and chunk:
-                        wall = time.perf_counter() - t0
-                        done = last_step - (resume_step or 0)
-                        eta = wall / done * (case.n_steps - last_step) if done > 0 else float("nan")
-                        progress(Progress(last_step, case.n_steps, last_step * case.time_step_s,
-                                          case.n_steps * case.time_step_s, particles, wall, eta))
-                t1 = time.perf_counter()
-                parser.process()
-                parse_s += time.perf_counter() - t1
-                if max_wall_s is not None and time.perf_counter() - t0 > max_wall_s:
-                    interrupted = True
-                    _stop(proc)
-                    break
-        except BaseException:
-            _stop(proc)
-            raise
-    rc = proc.wait()
+    for attempt in range(2):
+        offset = 0
+        with open(run_dir / "engine_stdout.txt", "w") as out:
+            proc = subprocess.Popen(cmd, cwd=run_dir, stdout=out, stderr=subprocess.STDOUT,
+                                    start_new_session=True)
+            try:
+                while proc.poll() is None:
+                    time.sleep(poll_s)
+                    if log.exists():
+                        with open(log, errors="replace") as fh:
+                            fh.seek(offset)
+                            chunk = fh.read()
+                            offset = fh.tell()
+                        for line in chunk.splitlines():
+                            m = _THERMO.match(line)
+                            if m:
+                                last_step, particles = int(m.group(1)), int(m.group(2))
+                        if progress is not None and chunk:
+                            wall = time.perf_counter() - t0
+                            done = last_step - (resume_step or 0)
+                            eta = (wall / done * (case.n_steps - last_step) if done > 0
+                                   else float("nan"))
+                            progress(Progress(last_step, case.n_steps,
+                                              last_step * case.time_step_s,
+                                              case.n_steps * case.time_step_s, particles,
+                                              wall, eta))
+                    t1 = time.perf_counter()
+                    parser.process()
+                    parse_s += time.perf_counter() - t1
+                    if max_wall_s is not None and time.perf_counter() - t0 > max_wall_s:
+                        interrupted = True
+                        _stop(proc)
+                        break
+            except BaseException:
+                _stop(proc)
+                raise
+        rc = proc.wait()
+        screen_text = screen.read_text(errors="replace") if screen.exists() else ""
+        if (rc != 0 and attempt == 0 and resume_step is not None
+                and "'start' step can not be before current step" in screen_text):
+            # the feed had ended before the restart step: resume without the insertion fix
+            text = (run_dir / script).read_text().splitlines()
+            (run_dir / script).write_text("\n".join(
+                ln for ln in text if not ln.startswith("fix ins ")) + "\n")
+            continue
+        break
     wall_s = time.perf_counter() - t0
     if interrupted:
         t1 = time.perf_counter()
@@ -222,8 +236,10 @@ def run_case(run_dir: str | Path, n_ranks: int = 1, max_wall_s: float | None = N
         parser.close()
         for p in (run_dir / "dumps").iterdir():
             p.unlink()
+        kept = ({k: v for k, v in snapshots.items() if int(k) <= resume_step}
+                if resume_step is not None else {}) | parser.state()
         _write_status(run_dir, {"status": "interrupted", "last_step": last_step,
-                                "snapshots": parser.state()})
+                                "snapshots": {k: kept[k] for k in sorted(kept, key=int)[-3:]}})
         return RunResult("interrupted", last_step, parser.n_events, parser.n_dumps, wall_s,
                          parse_s, resume_step)
     errors = engine.error_lines(screen.read_text(errors="replace") if screen.exists() else "")
