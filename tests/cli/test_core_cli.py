@@ -88,3 +88,23 @@ def test_oversize_feed_warns(tmp_path):
 def test_help_has_examples():
     r = run("predict", "--help")
     assert r.exit_code == 0 and "Examples" in r.stdout
+
+
+def test_predict_with_the_reference_energy_table(feed_csv):
+    from vsikit.dem.energy_table import reference_table_path
+
+    table = reference_table_path()
+    args = ["predict", "--feed", feed_csv, "--rotor-radius-m", 0.255, *ROCK,
+            "--energy-table", table, "--json"]
+    r = run(*args, "--tip-speed-m-s", 60)
+    assert r.exit_code == 0, r.stderr
+    out = json.loads(r.stdout)
+    assert "table" in out["energy_source"].lower() or "dem" in out["energy_source"].lower()
+    assert out["P80_mm"] < out["feed_P80_mm"]
+    r = run(*args, "--tip-speed-m-s", 85)
+    assert r.exit_code == 2 and "outside the energy table" in r.stderr
+    assert "--allow-extrapolation" in r.stderr
+    r = run(*args, "--tip-speed-m-s", 85, "--allow-extrapolation")
+    assert r.exit_code == 0, r.stderr
+    r = run(*args, "--tip-speed-m-s", 60, "--impact-energy-j-kg", 100)
+    assert r.exit_code == 2 and "at most one" in r.stderr

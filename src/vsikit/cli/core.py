@@ -52,6 +52,9 @@ Examples:
   vsikit predict --feed feed.csv --rotor-radius-m 0.255 --tip-speed-m-s 70
   --rock-type granite --json
 
+  vsikit predict --feed feed.csv --rotor-radius-m 0.255 --tip-speed-m-s 60
+  --material "Granite, Källered (16 mm)" --energy-table src/vsikit/data/dem_energy_table_r255.json
+
 --material takes one rock of the material database; --rock-type predicts
 with every rock of that type and prints the central curve and min-max band.
 """
@@ -89,7 +92,7 @@ def rotor(
 
 def build_energy_source(
     impact_energy_j_kg: float | None, friction: float, bed_angle_deg: float,
-    energy_table: Path | None = None,
+    energy_table: Path | None = None, allow_extrapolation: bool = False,
 ) -> EnergySource:
     """The energy source the options ask for."""
     if impact_energy_j_kg is not None and energy_table is not None:
@@ -102,7 +105,7 @@ def build_energy_source(
     if energy_table is not None:
         from vsikit.dem.energy_table import EnergyTable
 
-        return EnergyTable.read(energy_table)
+        return EnergyTable.read(energy_table, allow_extrapolation=allow_extrapolation)
     return AnalyticEnergy(ExitKinematics(friction=friction, bed_angle_deg=bed_angle_deg))
 
 
@@ -138,6 +141,9 @@ def predict(
     energy_table: Annotated[Path | None, typer.Option(
         "--energy-table", help="DEM energy table (from `vsikit dem table`) as energy source.")
     ] = None,
+    allow_extrapolation: Annotated[bool, typer.Option(
+        "--allow-extrapolation",
+        help="Let --energy-table extend beyond its tip speeds as E ~ v^2.")] = False,
 ) -> None:
     """Predict a VSI product PSD."""
     with user_errors():
@@ -149,7 +155,8 @@ def predict(
             if material is not None or fmat is not None or e0min is not None or alpha is not None:
                 raise InputError("--rock-type takes the rocks from the database; drop "
                                  "--material/--fmat/--e0min/--alpha", field="rock_type")
-            source = build_energy_source(impact_energy, friction, bed_angle, energy_table)
+            source = build_energy_source(impact_energy, friction, bed_angle, energy_table,
+                                         allow_extrapolation)
             band = cm.band_prediction(read_psd(feed).with_mass_flow(feed_rate), rock_type,
                                       top_size, db, rotor_radius_m, tip_speed, source, impacts)
             band_out = cm.band_summary(band, rock_type, plot)
@@ -169,7 +176,8 @@ def predict(
                 raise InputError(f"missing rock parameters (or --material/--rock-type): "
                                  f"{', '.join(missing)}", field=missing[0].lstrip("-"))
             rock = RockParameters(fmat, e0min, alpha, beta)
-        source = build_energy_source(impact_energy, friction, bed_angle, energy_table)
+        source = build_energy_source(impact_energy, friction, bed_angle, energy_table,
+                                         allow_extrapolation)
         vsi = VSICrusher(rotor_radius_m, tip_speed, rock, energy_source=source, impacts=impacts)
         feed_psd = read_psd(feed)
         if feed_rate is not None:

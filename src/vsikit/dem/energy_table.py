@@ -131,8 +131,8 @@ class EnergyTable:
         if outside.any() and not self.allow_extrapolation:
             bad = v[outside][0]
             raise InputError(f"{bad:g} m/s is outside the energy table's tip speeds {lo:g} - "
-                             f"{hi:g} m/s (pass allow_extrapolation=True to extend it as "
-                             "E ~ v^2)", field="tip_speed_m_s")
+                             f"{hi:g} m/s (allow_extrapolation=True, or --allow-extrapolation "
+                             "on the command line, extends it as E ~ v^2)", field="tip_speed_m_s")
         scaled = self.energies_j_kg / self.tip_speeds_m_s[:, None, None] ** 2
         vc = np.clip(v, lo, hi)
         if self.tip_speeds_m_s.size == 1:

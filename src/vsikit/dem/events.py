@@ -19,7 +19,6 @@ Pair events carry the reduced-mass energy ``0.5 mu v_rel^2`` and the mass-specif
 
 from __future__ import annotations
 
-import io
 import json
 import os
 from pathlib import Path
@@ -31,6 +30,7 @@ import pyarrow.parquet as pq
 from numpy.typing import NDArray
 
 from vsikit.dem.contact import impact_speed_m_s
+from vsikit.dem.dumps import parse_rows, split_dump
 
 EVENT_SCHEMA = pa.schema([
     ("time_s", pa.float64()), ("step", pa.int64()), ("kind", pa.string()),
@@ -45,45 +45,6 @@ EVENT_SCHEMA = pa.schema([
 ])
 
 _ORDER = {"atoms": 0, "wall": 1, "pair": 2}
-
-
-def read_dump(path: str | Path) -> tuple[int, NDArray[np.float64]]:
-    """Step and rows ``(n, ncol)`` of one dump file (local or atoms).
-
-    >>> import tempfile, os
-    >>> p = os.path.join(tempfile.mkdtemp(), "wall.10")
-    >>> _ = open(p, "w").write("ITEM: TIMESTEP\\n10\\nITEM: NUMBER OF ENTRIES\\n1\\n"
-    ...     "ITEM: BOX BOUNDS ff ff ff\\n0 1\\n0 1\\n0 1\\nITEM: ENTRIES a b\\n1.5 2\\n")
-    >>> step, rows = read_dump(p)
-    >>> step, rows.tolist()
-    (10, [[1.5, 2.0]])
-    """
-    with open(path, "rb") as fh:
-        step, ncol, data = _split_dump(fh.read())
-    return step, _parse_rows(data, ncol)
-
-
-def _split_dump(raw: bytes) -> tuple[int, int, bytes]:
-    """Step, number of columns and the data block of one dump file's bytes."""
-    mark = raw.find(b"ITEM: ENTRIES")
-    if mark < 0:
-        mark = raw.find(b"ITEM: ATOMS")
-    step = int(raw.split(b"\n", 2)[1])
-    eol = raw.find(b"\n", mark)
-    ncol = len(raw[mark:eol].split()) - 2
-    data = raw[eol + 1:]
-    return step, ncol, data if data.strip() else b""
-
-
-def _parse_rows(data: bytes, ncol: int) -> NDArray[np.float64]:
-    """Rows ``(n, ncol)`` of whitespace-separated numbers (C parser for large blocks)."""
-    if ncol <= 0 or not data:
-        return np.empty((0, max(ncol, 1)))
-    if len(data) < 20_000:  # small blocks: numpy has far less overhead per call
-        return np.array(data.split(), dtype=np.float64).reshape(-1, ncol)
-    frame = pd.read_csv(io.BytesIO(data), sep=" ", header=None, usecols=range(ncol),
-                        dtype=np.float64, engine="c")
-    return frame.to_numpy()
 
 
 def _first_new(keys: NDArray[np.int64], prev: frozenset[int]) -> tuple[list[int], frozenset]:
@@ -339,7 +300,7 @@ class EventParser:
         pieces = []
         for step, _, kind, path in batch:
             with open(path, "rb") as fh:
-                _, ncol, data = _split_dump(fh.read())
+                _, ncol, data = split_dump(fh.read())
             pieces.append((step, kind, ncol, data))
         parsed: dict[int, NDArray[np.float64]] = {}
         for kind in ("wall", "pair"):
@@ -350,17 +311,17 @@ class EventParser:
             blocks = [pieces[i][3] if pieces[i][3].endswith(b"\n") else pieces[i][3] + b"\n"
                       for i in idx]
             counts = [blk.count(b"\n") for blk in blocks]
-            rows = _parse_rows(b"".join(blocks), ncol)
+            rows = parse_rows(b"".join(blocks), ncol)
             if len(rows) != sum(counts):  # unexpected layout: parse file by file
                 for i in idx:
-                    parsed[i] = _parse_rows(pieces[i][3], ncol)
+                    parsed[i] = parse_rows(pieces[i][3], ncol)
                 continue
             for i, part in zip(idx, np.split(rows, np.cumsum(counts)[:-1]), strict=True):
                 parsed[i] = part
         handlers = {"atoms": self._atoms, "wall": self._wall, "pair": self._pair}
         for i, (step, kind, ncol, data) in enumerate(pieces):
             if kind == "atoms":
-                rows = _parse_rows(data, ncol)
+                rows = parse_rows(data, ncol)
             else:
                 rows = parsed.get(i, np.empty((0, max(ncol, 1))))
             self.n_records += len(rows)
