@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import os
 import random
+import sqlite3
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -114,7 +115,7 @@ def make_engine(url: str, busy_timeout_s: float = DEFAULT_BUSY_TIMEOUT_S) -> Eng
         cur = dbapi_conn.cursor()
         cur.execute(f"PRAGMA busy_timeout = {timeout_ms}")
         if not memory:
-            cur.execute("PRAGMA journal_mode = WAL")
+            _enable_wal(cur, busy_timeout_s)
         cur.execute("PRAGMA foreign_keys = ON")
         cur.close()
 
@@ -124,6 +125,27 @@ def make_engine(url: str, busy_timeout_s: float = DEFAULT_BUSY_TIMEOUT_S) -> Eng
         conn.exec_driver_sql("BEGIN IMMEDIATE" if write else "BEGIN")
 
     return engine
+
+
+def _enable_wal(cur: Any, timeout_s: float) -> None:
+    """Switch the file to write-ahead logging, waiting while another process holds a lock.
+
+    SQLite may answer this pragma with "database is locked" at once, without its busy
+    handler, while another connection is creating or converting the same file; so retry
+    with a growing pause until ``timeout_s``. WAL is stored in the file: later
+    connections find it already set.
+    """
+    deadline = time.monotonic() + timeout_s
+    pause = 0.01
+    while True:
+        try:
+            cur.execute("PRAGMA journal_mode = WAL")
+            return
+        except sqlite3.OperationalError as exc:
+            if not is_busy(exc) or time.monotonic() > deadline:
+                raise
+            time.sleep(pause)
+            pause = min(2 * pause, 0.25)
 
 
 def is_busy(exc: BaseException) -> bool:
