@@ -18,10 +18,12 @@ demo: $(STAMP) engine
 	$(VENV)/bin/vsikit demo --out out/demo
 
 test: $(STAMP) engine
+	$(VENV)/bin/ruff check src tests benchmarks scripts conftest.py
+	$(VENV)/bin/mypy
 	$(PY) -m pytest -q
 
 lint: $(STAMP)
-	$(VENV)/bin/ruff check src tests benchmarks
+	$(VENV)/bin/ruff check src tests benchmarks scripts conftest.py
 	$(VENV)/bin/mypy
 
 bench: $(STAMP)

@@ -8,8 +8,8 @@ import numpy as np
 import pyarrow.parquet as pq
 import pytest
 
-from vsikit.dem.event_files import merge_parts, read_events, truncate_parts
 from vsikit.dem.dumps import read_dump
+from vsikit.dem.event_files import merge_parts, read_events, truncate_parts
 from vsikit.dem.events import EventParser
 
 HEAD = "ITEM: TIMESTEP\n{step}\nITEM: NUMBER OF {what}\n{n}\nITEM: BOX BOUNDS ff ff ff\n" \
