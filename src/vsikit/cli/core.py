@@ -33,30 +33,33 @@ Examples:
 
 PREDICT_HELP = """Predict a VSI's product PSD from a feed PSD, the rotor and the rock.
 
-The feed is a CSV with header `sieve_mm,passing_pct` (or an Excel sheet of that shape).
-Energies come from the rotor's exit velocity (frictionless by default) unless
---impact-energy-j-kg sets one energy for every class, or --energy-table takes the
+The feed is a CSV with header `sieve_mm,passing_pct` (or an Excel sheet of that shape). \
+Energies come from the rotor's exit velocity (frictionless by default) unless \
+--impact-energy-j-kg sets one energy for every class, or --energy-table takes the \
 distribution of impact energies per size class from a DEM energy table.
+
+--material takes one rock of the material database; --rock-type predicts with every rock \
+of that type and prints the central curve and min-max band.
 
 Examples:
 
-  vsikit predict --feed examples/feeds/feed_0_16.csv --rotor-radius-m 0.255
-  --tip-speed-m-s 70 --fmat 1.36 --e0min 15.45 --alpha 0.85 --feed-rate-tph 150
+  vsikit predict --feed examples/feeds/feed_0_16.csv \\
+      --rotor-radius-m 0.255 --tip-speed-m-s 70 \\
+      --fmat 1.36 --e0min 15.45 --alpha 0.85 --feed-rate-tph 150
 
-  vsikit predict --feed feed.csv --rotor-radius-m 0.255 --tip-speed-m-s 60
-  --fmat 1.0 --e0min 20 --alpha 0.9 --beta 0 1.5 -0.9 0.4 --plot product.png --json
+  vsikit predict --feed feed.csv --rotor-radius-m 0.255 --tip-speed-m-s 60 \\
+      --fmat 1.0 --e0min 20 --alpha 0.9 --beta 0 1.5 -0.9 0.4 \\
+      --plot product.png --json
 
-  vsikit predict --feed feed.csv --rotor-radius-m 0.255 --tip-speed-m-s 70
-  --material "Granite, Källered (16 mm)"
+  vsikit predict --feed feed.csv --rotor-radius-m 0.255 --tip-speed-m-s 70 \\
+      --material "Granite, Källered (16 mm)"
 
-  vsikit predict --feed feed.csv --rotor-radius-m 0.255 --tip-speed-m-s 70
-  --rock-type granite --json
+  vsikit predict --feed feed.csv --rotor-radius-m 0.255 --tip-speed-m-s 70 \\
+      --rock-type granite --json
 
-  vsikit predict --feed feed.csv --rotor-radius-m 0.255 --tip-speed-m-s 60
-  --material "Granite, Källered (16 mm)" --energy-table src/vsikit/data/dem_energy_table_r255.json
-
---material takes one rock of the material database; --rock-type predicts
-with every rock of that type and prints the central curve and min-max band.
+  vsikit predict --feed feed.csv --rotor-radius-m 0.255 --tip-speed-m-s 60 \\
+      --material "Granite, Källered (16 mm)" \\
+      --energy-table src/vsikit/data/dem_energy_table_r255.json
 """
 
 
