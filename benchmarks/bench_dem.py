@@ -4,7 +4,10 @@ and the speed-up of 2 MPI ranks over 1, all printed in one run.
     .venv/bin/python benchmarks/bench_dem.py [--sim-time-s 0.05] [--long-dumps 4000]
 
 Engine runs use examples/dem/tiny_ci.toml and ref_r255_full_60.toml (shortened to
-``--sim-time-s``); the long stream
+``--sim-time-s``). The parser's share is its time in the runner (wall, and CPU seconds of
+this process: parsing, log polling, merging) over the engine's loop time (wall, from its
+log); with 2 ranks on 2 cores the parser waits for a core, so its wall share there is
+above its CPU share. The long stream
 is synthetic (300 wall and 300 pair contacts per dump, a tenth of them renewed each dump), so
 peak memory can be compared between a short and a long stream. Skips the engine part, with
 a message, when LIGGGHTS is missing.
@@ -14,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import re
+import resource
 import shutil
 import subprocess
 import tempfile
@@ -56,17 +60,19 @@ def _variants(n_particles: int, rng: np.random.Generator, n_var: int = 40) -> di
     return out
 
 
-def _write_stream(d: Path, start: int, n_dumps: int, bodies: dict) -> None:
+def _write_stream(d: Path, start: int, n_dumps: int, bodies: dict, chunk: int = 100) -> None:
+    """Dumps as the engine writes them: contact dumps in files of ``chunk`` dump steps
+    (see :func:`vsikit.dem.script.chunk_steps`), atoms every 200 dump steps."""
     n_var = len(bodies["wall"])
     n_atoms = bodies["atoms"].count("\n") - 1
-    for k in range(start, start + n_dumps):
-        step = 5 * k
-        if k % 200 == 0:
-            (d / f"atoms.{step}").write_text(HEAD.format(step=step, what="ATOMS", n=n_atoms)
-                                             + bodies["atoms"])
+    for k in range(start, start + n_dumps, 200):
+        (d / f"atoms.{5 * k}").write_text(HEAD.format(step=5 * k, what="ATOMS", n=n_atoms)
+                                          + bodies["atoms"])
+    for first in range(start, start + n_dumps, chunk):
         for kind in ("wall", "pair"):
-            (d / f"{kind}.{step}").write_text(HEAD.format(step=step, what="ENTRIES", n=300)
-                                              + bodies[kind][k % n_var])
+            (d / f"{kind}.{5 * first}").write_text("".join(
+                HEAD.format(step=5 * k, what="ENTRIES", n=300) + bodies[kind][k % n_var]
+                for k in range(first, min(first + chunk, start + n_dumps))))
 
 
 def parser_memory(n_dumps: int, chunk: int = 1000, trace: bool = True
@@ -93,6 +99,11 @@ def parser_memory(n_dumps: int, chunk: int = 1000, trace: bool = True
         return peak, parse, parser.n_events
 
 
+def _children_cpu_s() -> float:
+    use = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return use.ru_utime + use.ru_stime
+
+
 def _loop_time(run_dir: Path) -> float:
     log = (run_dir / "log.lammps").read_text()
     return sum(float(x) for x in re.findall(r"Loop time of ([\d.eE+-]+)", log))
@@ -103,7 +114,10 @@ def engine_run(case_file: str, n_ranks: int, sim_time_s: float, tmp: Path) -> di
     case = case.model_copy(update={"run": case.run.model_copy(
         update={"simulated_time_s": sim_time_s})}).check()
     run_dir = build_run(case, tmp / f"{case.name}_np{n_ranks}")
+    cpu0, child0 = time.process_time(), _children_cpu_s()
     res = run_case(run_dir, n_ranks=n_ranks)
+    # CPU seconds: this process (parser, log polling, merge) and the engine (all ranks)
+    parse_cpu_s, engine_cpu_s = time.process_time() - cpu0, _children_cpu_s() - child0
     engine_s = _loop_time(run_dir)
     # the same case, engine alone (no parser competing for the cores), dumps thrown away
     bare = build_run(case, tmp / f"{case.name}_bare_np{n_ranks}")
@@ -111,6 +125,9 @@ def engine_run(case_file: str, n_ranks: int, sim_time_s: float, tmp: Path) -> di
     subprocess.run(cmd, cwd=bare, check=True, stdout=subprocess.DEVNULL)
     shutil.rmtree(bare / "dumps")
     return {"bare_engine_s": _loop_time(bare), "wall_s": res.wall_s, "parse_s": res.parse_s,
+            "parse_cpu_s": parse_cpu_s, "engine_cpu_s": engine_cpu_s, "files": len(
+                [ln for ln in (run_dir / "in.vsi").read_text().splitlines()
+                 if ln.startswith(("dump dw", "dump dp"))]),
             "events": res.n_events, "dumps": res.n_dumps, "engine_s": engine_s,
             "particles": case.particles.count}
 
@@ -121,11 +138,11 @@ def main() -> None:
     ap.add_argument("--long-dumps", type=int, default=4000)
     args = ap.parse_args()
 
-    short = max(args.long_dumps // 8, 400)
+    short = max(args.long_dumps // 4, 400)
     _, t_f, n_f = parser_memory(short, trace=False)
     print(f"parser, synthetic stream of {short} dumps (600 contact records each): {n_f} events "
           f"in {t_f:.2f} s = {n_f / t_f:,.0f} events/s, {short * 600 / t_f:,.0f} records/s, "
-          f"{2 * short / t_f:,.0f} dump files/s")
+          f"{2 * short / t_f:,.0f} contact dump snapshots/s")
     peak_s, _, _ = parser_memory(short)
     peak_l, _, n_l = parser_memory(args.long_dumps)
     print(f"parser peak memory (tracemalloc): {peak_s:.1f} MB for {short} dumps, {peak_l:.1f} MB "
@@ -141,9 +158,12 @@ def main() -> None:
         for n, r in ((1, one), (2, two)):
             print(f"{case_file} ({r['particles']} particles, {args.sim_time_s * 1000:g} ms) on "
                   f"{n} rank(s): engine {r['engine_s']:.1f} s, wall {r['wall_s']:.1f} s, "
-                  f"{r['events']} events from {r['dumps']} dumps; parser {r['parse_s']:.2f} s "
-                  f"= {100 * r['parse_s'] / r['engine_s']:.1f} % of the engine's time "
-                  f"({r['events'] / max(r['parse_s'], 1e-9):,.0f} events/s)")
+                  f"{r['events']} events from {r['dumps']} dump snapshots in {r['files']} "
+                  f"contact dump files; parser {r['parse_s']:.2f} s = "
+                  f"{100 * r['parse_s'] / r['engine_s']:.1f} % of the engine's time "
+                  f"({r['events'] / max(r['parse_s'], 1e-9):,.0f} events/s); parser CPU "
+                  f"{r['parse_cpu_s']:.2f} s = {100 * r['parse_cpu_s'] / r['engine_s']:.1f} % "
+                  f"of the engine's time (engine CPU, all ranks: {r['engine_cpu_s']:.1f} s)")
         print(f"{case_file}: speed-up of 2 ranks over 1: {one['engine_s'] / two['engine_s']:.2f}x "
               f"(engine, parser running beside it), {one['wall_s'] / two['wall_s']:.2f}x (wall); "
               f"engine alone {one['bare_engine_s']:.1f} s vs {two['bare_engine_s']:.1f} s = "

@@ -6,7 +6,7 @@ one core, printed with the number of model evaluations. Each is compared with a
 brute-force scan measured in the same run (a 0.01 m/s scan for the VSI, a 41 x 41 grid
 for the plant): the ratio of times, and how much better the brute force's best is.
 
-Run: ``.venv/bin/python benchmarks/bench_optimize.py``
+Run: ``.venv/bin/python benchmarks/bench_optimize.py`` (it pins itself to one core).
 """
 
 from __future__ import annotations
@@ -42,7 +42,17 @@ def brute_force(evaluator, spec, grids: dict[str, np.ndarray]) -> tuple[float, i
     return best, n, time.perf_counter() - t0
 
 
+def pin_one_core() -> str:
+    """Run on one CPU core (where the OS allows it); say which."""
+    if hasattr(os, "sched_setaffinity"):
+        core = min(os.sched_getaffinity(0))
+        os.sched_setaffinity(0, {core})
+        return f"pinned to CPU {core}"
+    return "not pinned (no sched_setaffinity); threads limited to 1"
+
+
 def main() -> None:
+    print(f"bench_optimize: {pin_one_core()}")
     spec = load_spec(EXAMPLES / "specs" / "sand_0_4.toml")
     vsi = load_evaluator(EXAMPLES / "cases" / "vsi_sand.toml")
     speed = [Variable.parse("vsi.tip_speed_m_s=45:85")]

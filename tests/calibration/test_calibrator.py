@@ -26,15 +26,19 @@ FEED = RosinRammler(7.0, 1.1).to_psd()
 @pytest.mark.parametrize(("site", "top"), [("Ubbarp", 19.0), ("Kiruna", 10.0),
                                            ("Källered", 16.0)])
 @pytest.mark.parametrize("seed", [0, 1])
-def test_recovery_of_held_out_middle_speed(site: str, top: float, seed: int) -> None:
-    """~1 %-point noise on the products at three speeds; train low+high; predict middle."""
+@pytest.mark.parametrize("feed_noise", [0.0, 1.0])
+def test_recovery_of_held_out_middle_speed(site: str, top: float, seed: int,
+                                           feed_noise: float) -> None:
+    """~1 %-point noise on the products (and on the feed) at three speeds; train low+high;
+    predict the middle speed, compared with the true model product of the true feed."""
     rock = table3(site, top)
-    cuts = synthetic_cuts(rock, FEED, SPEEDS, noise_pct=1.0, feed_noise_pct=0.0, seed=seed)
+    cuts = synthetic_cuts(rock, FEED, SPEEDS, noise_pct=1.0, feed_noise_pct=feed_noise,
+                          seed=seed)
     cal = Calibrator(seed=0).fit([cuts[0], cuts[2]])
     # training RMS near the noise level (not below it: no overfitting; not far above)
     assert 0.6 < cal.result_.rms_total_pct < 1.3
     pred = cal.predict(cuts[1].feed, SPEEDS[1], RADIUS)
-    truth = VSICrusher(RADIUS, SPEEDS[1], rock).product(cuts[1].feed)
+    truth = VSICrusher(RADIUS, SPEEDS[1], rock).product(FEED)
     err = {x: abs(pred.pxx_mm(x) / truth.pxx_mm(x) - 1.0) for x in (20, 50, 80)}
     assert err[50] < 0.05 and err[80] < 0.05
     assert err[20] < 0.08
@@ -134,3 +138,30 @@ def test_held_out_against_noisy_measurement_median_over_draws() -> None:
         errs.append([abs(pred.pxx_mm(x) / cuts[1].product.pxx_mm(x) - 1.0) for x in (20, 50, 80)])
     med = np.median(np.array(errs), axis=0)
     assert med[0] < 0.08 and med[1] < 0.05 and med[2] < 0.05
+
+
+def test_stderr_matches_the_scatter_over_noise_draws() -> None:
+    """The Jacobian standard errors are the spread a new set of belt cuts would give."""
+    rock = RockParameters(f_mat=0.4, e0_min=17.0, alpha=0.88)
+    feed = RosinRammler(6.0, 1.2).to_psd()
+    names = ("f_mat", "e0_min", "beta2")
+    vals, ses = [], []
+    for seed in range(16):
+        cuts = synthetic_cuts(rock, feed, (55.0, 65.0, 80.0), noise_pct=1.0,
+                              feed_noise_pct=0.0, seed=seed)
+        cal = Calibrator(seed=0, vary=names, start={"alpha": 0.88}).fit(cuts)
+        values = {**cal.params_.as_dict(), "beta2": cal.params_.beta[1]}
+        vals.append([values[n] for n in names])
+        ses.append([cal.stderr_[n] for n in names])
+    ratio = np.median(np.array(ses), axis=0) / np.std(np.array(vals), axis=0, ddof=1)
+    assert np.all((ratio > 1 / 1.5) & (ratio < 1.5)), dict(zip(names, ratio, strict=True))
+    # and the fits scatter around the true values (no bias with alpha held at its truth)
+    mean = np.mean(np.array(vals), axis=0)
+    se_mean = np.std(np.array(vals), axis=0, ddof=1) / 4.0
+    assert np.all(np.abs(mean - [0.4, 17.0, 1.5]) < 3 * se_mean + 1e-3)
+    # the errors scale with the residual noise: half the noise, about half the error
+    half = synthetic_cuts(rock, feed, (55.0, 65.0, 80.0), noise_pct=0.5, feed_noise_pct=0.0,
+                          seed=0)
+    se_half = Calibrator(seed=0, vary=names, start={"alpha": 0.88}).fit(half).stderr_
+    scale = np.array(ses[0]) / np.array([se_half[n] for n in names])
+    assert np.all((scale > 1.5) & (scale < 2.7)), scale

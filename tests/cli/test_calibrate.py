@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import pytest
 from typer.testing import CliRunner
 
 from vsikit.cli.main import app
@@ -68,3 +69,73 @@ def test_calibrate_with_energy_table(tmp_path: Path) -> None:
     assert out["energy_source"] != json.loads(
         runner.invoke(app, ["calibrate", str(SITE), "--json"]).stdout)["energy_source"]
     assert out["rms_total_pct"] < 2.5
+
+
+def test_two_processes_calibrating_and_saving_at_once(tmp_path: Path) -> None:
+    """Two ``vsikit calibrate --save`` runs on one new database file: both land or one
+    fails cleanly on the shared name; nothing is half-written."""
+    import subprocess
+    import sys
+
+    site = SITE.parents[1] / "diabase_one_feed" / "site.toml"
+    run_cli = "import sys; from vsikit.cli.main import main; main()"
+    jobs = {("two", "A"): tmp_path / "two.sqlite", ("two", "B"): tmp_path / "two.sqlite",
+            ("same", "A"): tmp_path / "same.sqlite", ("same", "B"): tmp_path / "same.sqlite"}
+    procs = {}
+    for (kind, tag), db in jobs.items():
+        name = f"Diabase {tag}" if kind == "two" else "Diabase shared"
+        procs[(kind, tag)] = subprocess.Popen(
+            [sys.executable, "-c", run_cli, "calibrate", str(site), "--save", "--name", name,
+             "--db", str(db), "--seed", "0" if tag == "A" else "1", "--json"],
+            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    results = {}
+    for k, p in procs.items():
+        out, err = p.communicate(timeout=120)
+        results[k] = (p.returncode, out, err)
+    from vsikit.materials import MaterialDatabase
+
+    # distinct names: both calibrations land, with their own fitted values
+    for tag in ("A", "B"):
+        rc, out, err = results[("two", tag)]
+        assert rc == 0, err
+    with MaterialDatabase.open(tmp_path / "two.sqlite") as mdb:
+        recs = mdb.list()
+        assert sum(r.provenance == "published" for r in recs) == 19   # seeded once
+        for tag in ("A", "B"):
+            saved = json.loads(results[("two", tag)][1])
+            rec = mdb.get(f"Diabase {tag}")
+            assert rec.id == saved["saved"]["id"] and rec.provenance == "calibrated"
+            assert rec.f_mat == saved["params"]["f_mat"]
+            assert rec.fit_rms_pct == pytest.approx(saved["rms_total_pct"])
+    assert len(recs) == 21
+    # the same name: exactly one lands, the other says why and exits 2 (no traceback)
+    codes = sorted(results[("same", t)][0] for t in ("A", "B"))
+    assert codes == [0, 2]
+    loser = next(results[("same", t)] for t in ("A", "B") if results[("same", t)][0] == 2)
+    assert "already exists" in loser[2] and "Traceback" not in loser[2]
+    winner = next(results[("same", t)] for t in ("A", "B") if results[("same", t)][0] == 0)
+    with MaterialDatabase.open(tmp_path / "same.sqlite") as mdb:
+        recs = mdb.list()
+        assert mdb.get("Diabase shared").f_mat == json.loads(winner[1])["params"]["f_mat"]
+    assert len(recs) == 20
+
+
+def test_failed_calibration_saves_nothing(tmp_path: Path) -> None:
+    """A calibration that cannot run (no cut shows breakage) leaves the database as it was."""
+    csv = "sieve_mm,passing_pct\n0.5,5\n1,10\n4,40\n16,100\n"
+    (tmp_path / "feed.csv").write_text(csv)
+    (tmp_path / "p.csv").write_text(csv)          # product equal to its feed
+    bad = tmp_path / "site.toml"
+    bad.write_text('[site]\nname = "dead"\nrock_type = "granite"\nrotor_radius_m = 0.255\n'
+                   'feed = "feed.csv"\n[[cut]]\ntip_speed_m_s = 69\nproduct = "p.csv"\n'
+                   '[[cut]]\ntip_speed_m_s = 79\nproduct = "p.csv"\n')
+    db = tmp_path / "rocks.sqlite"
+    from vsikit.materials import MaterialDatabase
+
+    with MaterialDatabase.open(db) as mdb:
+        before = [r.as_dict() for r in mdb.list()]
+    res = runner.invoke(app, ["calibrate", str(bad), "--save", "--db", str(db)])
+    assert res.exit_code == 2
+    assert "no cut shows breakage" in res.output
+    with MaterialDatabase.open(db) as mdb:
+        assert [r.as_dict() for r in mdb.list()] == before

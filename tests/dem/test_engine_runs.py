@@ -107,6 +107,11 @@ def test_tiny_case_runs_resumes_and_counts_each_collision_once(tiny: tuple) -> N
     assert not ev.duplicated(key).any()
     assert set(ev["kind"]) >= {"particle-rotor", "particle-bed", "particle-particle"}
     assert ev["diameter1_m"].notna().all()
+    # resuming never feeds the particles a second time (restarts written after the feed
+    # ended carry no feed state; the runner leaves the feed out of such resumes)
+    parts = pd.read_parquet(run_dir / "particles.parquet")
+    count = load_case(EXAMPLES / "tiny_ci.toml").particles.count
+    assert len(parts) == parts["id"].max() == count
 
 
 def test_tiny_case_analyses_and_table(tiny: tuple, tmp_path: Path) -> None:

@@ -5,10 +5,11 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 import pyarrow.parquet as pq
 import pytest
 
-from vsikit.dem.dumps import read_dump
+from vsikit.dem.dumps import new_contacts, read_dump
 from vsikit.dem.event_files import merge_parts, read_events, truncate_parts
 from vsikit.dem.events import EventParser
 
@@ -137,7 +138,7 @@ def test_many_dumps_stream_in_row_groups_and_truncate(run_dir: Path) -> None:
     for k in range(1, 41):  # each dump a new set of contacts
         ids = range(1, 41) if k % 2 else range(1, 21)
         write_local(d, "wall", 5 * k, [wall_row(i, 0, (0.3, 0, 0), (5, 0, 0)) for i in ids])
-    parser = EventParser(run_dir, {0: "particle-bed"}, DT, flush_rows=100)
+    parser = EventParser(run_dir, {0: "particle-bed"}, DT, flush_rows=100, batch_files=8)
     parser.process(final=True)
     parser.close()
     part = next((run_dir / "events").glob("part-*.parquet"))
@@ -146,3 +147,111 @@ def test_many_dumps_stream_in_row_groups_and_truncate(run_dir: Path) -> None:
     assert n == 40 + 19 * 20  # odd dumps bring back ids 21-40
     truncate_parts(run_dir, 50)
     assert read_events(run_dir)["step"].max() <= 50
+
+
+def _first_new_reference(dumps: list[list[int]], prev: set[int]) -> list[tuple[int, int]]:
+    """(dump, row) of each key's first record in a dump where it is absent from the one before."""
+    out = []
+    for f, keys in enumerate(dumps):
+        seen: set[int] = set()
+        for i, k in enumerate(keys):
+            if k not in seen:
+                seen.add(k)
+                if k not in prev:
+                    out.append((f, i))
+        prev = seen
+    return out
+
+
+def test_vectorised_new_contacts_match_a_dump_by_dump_loop() -> None:
+    rng = np.random.default_rng(4)
+    for _ in range(30):
+        dumps = [list(rng.integers(0, 12, rng.integers(0, 9))) for _ in range(rng.integers(1, 8))]
+        prev = set(rng.integers(0, 12, 4).tolist())
+        keys = np.array([k for d in dumps for k in d], dtype=np.int64)
+        fidx = np.repeat(np.arange(len(dumps)), [len(d) for d in dumps])
+        rows, last = new_contacts(keys, fidx, len(dumps), np.array(sorted(prev)))
+        offsets = np.cumsum([0] + [len(d) for d in dumps])
+        expected = [offsets[f] + i for f, i in _first_new_reference(dumps, prev)]
+        assert rows.tolist() == expected
+        assert last.tolist() == sorted(set(dumps[-1]))
+
+
+def _chunked(d: Path, kind: str, first: int, rows_by_step: dict[int, list[list[float]]]) -> None:
+    """One file holding several dump steps, as the engine writes a chunk."""
+    write_local(d, kind, first, [])
+    text = ""
+    for step, rows in rows_by_step.items():
+        write_local(d, kind, step, rows)
+        text += (d / f"{kind}.{step}").read_text()
+        (d / f"{kind}.{step}").unlink()
+    (d / f"{kind}.{first}").write_text(text)
+
+
+def _contact_history(seed: int, n_steps: int) -> dict[str, dict[int, list[list[float]]]]:
+    """Random wall (particles 1-12 on mesh 0 or 1) and pair (i with i + 1) contacts."""
+    rng = np.random.default_rng(seed)
+    out: dict[str, dict[int, list[list[float]]]] = {"wall": {}, "pair": {}}
+    for k in range(1, n_steps + 1):
+        ids = np.flatnonzero(rng.random(12) < 0.4) + 1
+        out["wall"][5 * k] = [wall_row(int(i), int(i) % 2, (0.3, 0, 0.01 * i), (3 + i, 1, 0))
+                              for i in ids]
+        ids = np.flatnonzero(rng.random(11) < 0.3) + 1
+        out["pair"][5 * k] = [[0.3, 0, 0.01 * i, 0.3, 0.01, 0.01 * i, 2, 0, 0, -1, 0, 0,
+                               i, i + 1, 0, 0, 0, 0, 0] for i in ids]
+    return out
+
+
+def _events(run_dir: Path, **kw: int) -> tuple:
+    parser = EventParser(run_dir, {0: "particle-rotor", 1: "particle-bed"}, DT,
+                         snapshot_every=20, **kw)
+    parser.process(final=True)
+    parser.close()
+    ev = read_events(run_dir).sort_values(["step", "id1"]).reset_index(drop=True)
+    return ev, parser.state(), parser.n_dumps
+
+
+def test_chunk_files_give_the_events_of_one_file_per_step(tmp_path: Path) -> None:
+    history = _contact_history(2, 24)
+    atoms = [(i, 0.3, 0, 0, 0, 0, 0, 0.005, 1e-3 * i) for i in range(1, 13)]
+    single, chunked = tmp_path / "single", tmp_path / "chunked"
+    for run in (single, chunked):
+        (run / "dumps").mkdir(parents=True)
+        write_atoms(run / "dumps", 0, atoms)
+    steps = sorted(history["wall"])
+    for kind, by_step in history.items():
+        for step, rows in by_step.items():
+            write_local(single / "dumps", kind, step, rows)
+        # chunks of 5 dump steps; the step between two chunks is in both files (as the
+        # engine writes it), so each chunk after the first repeats the last one's last step
+        for c in range(0, len(steps), 5):
+            first = steps[c - 1] if c else steps[0]
+            _chunked(chunked / "dumps", kind, first,
+                     {s: by_step[s] for s in ([first] if c else []) + steps[c:c + 5]})
+    assert len(list((chunked / "dumps").iterdir())) == 1 + 2 * 5
+    ev1, snaps1, n1 = _events(single)
+    ev2, snaps2, n2 = _events(chunked, batch_bytes=1)  # also: a batch per step
+    assert len(ev1) > 40 and set(ev1["kind"]) == {"particle-rotor", "particle-bed",
+                                                  "particle-particle"}
+    assert n1 == n2 == 1 + 2 * 24  # the repeated steps are parsed once
+    pd.testing.assert_frame_equal(ev1, ev2)
+    assert snaps1 == snaps2 and set(snaps1) == {"100", "120"}  # keys at the restart steps
+    wall, pair = snaps1["120"]
+    assert wall == sorted((int(r[14]) % 2) * 1_000_000_000 + int(r[14])
+                          for r in history["wall"][120])
+    assert pair == sorted(int(r[12]) * 1_000_000_000 + int(r[13]) for r in history["pair"][120])
+
+
+def test_the_newest_chunk_waits_even_when_atom_dumps_are_newer(run_dir: Path) -> None:
+    d = run_dir / "dumps"
+    write_atoms(d, 0, [(1, 0.3, 0, 0, 0, 0, 0, 0.005, 1e-3)])
+    _chunked(d, "wall", 5, {5: [wall_row(1, 0, (0.3, 0, 0), (5, 0, 0))], 10: []})
+    _chunked(d, "wall", 15, {15: [wall_row(1, 0, (0.3, 0, 0), (5, 0, 0))]})  # being written
+    write_atoms(d, 40, [(1, 0.3, 0, 0, 0, 0, 0, 0.005, 1e-3)])
+    write_atoms(d, 60, [(1, 0.3, 0, 0, 0, 0, 0, 0.005, 1e-3)])
+    parser = EventParser(run_dir, {0: "particle-rotor"}, DT)
+    assert parser.process() == 4  # atoms 0 and 40, wall 5 and 10
+    assert sorted(p.name for p in d.iterdir()) == ["atoms.60", "wall.15"]
+    assert parser.process(final=True) == 2
+    parser.close()
+    assert read_events(run_dir)["step"].tolist() == [5, 15]

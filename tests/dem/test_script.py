@@ -8,7 +8,7 @@ import pytest
 
 from vsikit.dem.case import Case, case_from_dict
 from vsikit.dem.geometry import case_meshes
-from vsikit.dem.script import input_script
+from vsikit.dem.script import CHUNK_ROWS, chunk_steps, input_script
 
 
 def _lines(text: str, start: str) -> list[str]:
@@ -34,8 +34,28 @@ def test_full_script_has_what_the_engine_needs() -> None:
     assert f"nparticles {case.particles.count}" in ins
     assert len(_lines(text, "fix pts")) == len(case.particles.sizes)
     assert _lines(text, "restart")[0].endswith("restart.*")
-    assert _lines(text, "run")[-1] == f"run {case.n_steps}"
     assert "read_restart" not in text
+    _assert_chunks(case, text, 0)
+
+
+def _assert_chunks(case: Case, text: str, start: int) -> None:
+    """Runs in chunks up to the end, each chunk's contact dumps in files named by its start."""
+    ends = [int(ln.split()[1]) for ln in _lines(text, "run ")]
+    assert all(ln.endswith(" upto") for ln in _lines(text, "run "))
+    starts = [int(ln.split()[5].split(".")[1]) for ln in _lines(text, "dump dw")]
+    assert starts == [start, *ends[:-1]] and ends[-1] == case.n_steps
+    assert [int(ln.split()[5].split(".")[1]) for ln in _lines(text, "dump dp")] == starts
+    assert max(e - s for s, e in zip(starts, ends, strict=True)) <= chunk_steps(case)
+    assert len(ends) >= (case.n_steps - start) // chunk_steps(case)
+    assert len(_lines(text, "undump dw")) == len(_lines(text, "undump dp")) == len(ends)
+    assert chunk_steps(case) % case.dump_every == 0
+
+
+def test_chunks_hold_fewer_dump_steps_for_many_particles() -> None:
+    small, big = (case_from_dict({"particles": {"count": n}}) for n in (100, 10_000))
+    assert chunk_steps(small) == 200 * small.dump_every
+    assert chunk_steps(big) == 2 * big.dump_every  # CHUNK_ROWS // (4 * 10 000)
+    assert chunk_steps(big) // big.dump_every * 4 * 10_000 <= CHUNK_ROWS
 
 
 def test_resume_script_reads_the_restart_and_runs_up_to_the_end() -> None:
@@ -43,7 +63,7 @@ def test_resume_script_reads_the_restart_and_runs_up_to_the_end() -> None:
     text = input_script(case, case_meshes(case), restart_file="restart.5000")
     assert "read_restart restart.5000" in text
     assert "create_box" not in text
-    assert _lines(text, "run")[-1] == f"run {case.n_steps} upto"
+    _assert_chunks(case, text, 5000)
 
 
 def test_soft_rock_needs_no_hard_particles_flag() -> None:
@@ -70,3 +90,4 @@ def test_channel_releases_particles_one_by_one_co_rotating() -> None:
     assert math.hypot(float(vel[3]), float(vel[4])) == pytest.approx(w * 0.06)
     total = sum(int(ln.split()[1]) for ln in _lines(text, "run "))
     assert total == case.n_steps
+    assert _lines(text, "dump dw")[0].split()[5] == "dumps/wall.*"  # one file a dump step

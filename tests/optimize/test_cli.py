@@ -81,3 +81,19 @@ def test_sweep_text_csv_and_json(tmp_path):
 def test_help_has_examples():
     r = runner.invoke(app, ["optimize", "--help"])
     assert r.exit_code == 0 and "--vary" in r.stdout and "Examples" in r.stdout
+
+
+def test_same_input_and_seed_give_the_same_json():
+    args = ["optimize", CASE, "--spec", SPEC, "--vary", "vsi.tip_speed_m_s=45:85", "--vary",
+            "product.screen_mm=3.5:5", "--pareto", "--seed", "5", "--json"]
+    runs = []
+    for _ in range(2):
+        r = runner.invoke(app, args)
+        assert r.exit_code == 0, r.output
+        out = json.loads(r.stdout)
+        out.pop("elapsed_s")
+        runs.append(out)
+    assert runs[0] == runs[1]
+    assert runs[0]["seed"] == 5 and runs[0]["pareto"]
+    # every Pareto member printed meets the spec's rate (the screen changes the yield)
+    assert all(p["yield_tph"] >= 70.0 for p in runs[0]["pareto"])

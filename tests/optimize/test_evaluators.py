@@ -15,6 +15,7 @@ from vsikit.optimize import (
     VSIEvaluator,
     ideal_undersize,
     load_evaluator,
+    load_spec,
     load_vsi_case,
 )
 from vsikit.optimize.plant_evaluator import PlantEvaluator
@@ -23,6 +24,7 @@ from vsikit.plant import load_flowsheet, solve
 REPO = Path(__file__).resolve().parents[2]
 
 PLANT = REPO / "examples" / "plants" / "vsi_sand_plant.toml"
+SAND_SPEC = REPO / "examples" / "specs" / "sand_0_4.toml"
 
 
 def test_vsi_case_product_is_the_screened_discharge(sand_case, sand_evaluator):
@@ -131,3 +133,59 @@ def test_plant_that_fails_to_converge_at_some_settings():
     assert res.n_failed > 10  # low out1 shares need more iterations than allowed
     assert res.feasible and res.best.converged
     assert res.best.settings["recycle_split.fraction"] >= 0.3
+
+
+def test_plant_pareto_members_meet_spec_and_capacity_on_a_fresh_solve():
+    """Every Pareto member, solved again from the file, meets the spec and every capacity,
+    while the search did visit overloaded settings; the yield optimum is the front's best
+    and sits on the VSI's capacity (the binding limit)."""
+    spec = load_spec(SAND_SPEC)
+    ev = load_evaluator(PLANT, product=spec.product)
+    res = Optimizer("yield", pareto=True, points=5).run(
+        ev, spec, [Variable("vsi.tip_speed_m_s", 45.0, 85.0),
+                   Variable("feed.rate_tph", 100.0, 400.0)])
+    assert res.feasible and res.pareto
+    assert any(e.converged and not all(lim.ok for lim in e.outcome.limits)
+               for e in res.evaluations)
+    fs = load_flowsheet(PLANT)
+    for e in res.pareto:
+        solved = solve(fs.with_settings(e.settings))
+        assert solved.converged and solved.capacity_violations == {}
+        sand = solved.products["sand_0_4"]
+        assert spec.check(sand.psd, sand.tph).met
+        assert sand.tph == pytest.approx(e.metrics["yield_tph"], rel=1e-6)
+    best_yield = max(e.metrics["yield_tph"] for e in res.pareto)
+    assert res.best.metrics["yield_tph"] == pytest.approx(best_yield)
+    assert best_yield == max(e.metrics["yield_tph"] for e in res.evaluations if e.feasible)
+    # more sand than the best grid point gives: the limit was searched, not sampled
+    grid_best = max(e.metrics["yield_tph"] for e in res.design if e.feasible)
+    assert best_yield > grid_best + 10.0
+    vsi_load = {lim.name: lim.value for lim in res.best.outcome.limits}["vsi load"]
+    assert 0.99 <= vsi_load <= 1.0
+
+
+def test_impossible_plant_spec_reports_the_closest_rate():
+    ev = load_evaluator(PLANT, product="sand_0_4")
+    spec = ProductSpec("too much sand", envelope=(EnvelopeLimit(4.0, 85.0, 100.0),),
+                       min_rate_tph=200.0)
+    res = Optimizer("energy", points=9).run(ev, spec, [Variable("vsi.tip_speed_m_s", 45.0, 85.0)])
+    assert not res.feasible and "INFEASIBLE" in res.message and "t/h short" in res.message
+    most = max(e.metrics["yield_tph"] for e in res.evaluations if e.converged)
+    assert res.best.violations()["rate shortfall (t/h)"] == pytest.approx(200.0 - most)
+    # every capacity is listed with its margin, not only the broken ones
+    assert {lim.name for lim in res.best.outcome.limits} == {"belt load", "vsi load",
+                                                            "screen load"}
+
+
+def test_case_typos_are_refused(tmp_path):
+    feed = REPO / "examples" / "feeds" / "feed_0_16.csv"
+    bad = tmp_path / "case.toml"
+    head = f'[vsi]\nrotor_radius_m = 0.255\nfeed = "{feed}"\nfeed_rate_tph = 100\n'
+    rock = "[rock]\nf_mat = 0.06\ne0_min = 28\nalpha = 0.81\n"
+    bad.write_text(head + "max_motor_power = 300\n" + rock)
+    with pytest.raises(InputError, match=r"field 'max_motor_power': unknown key in \[vsi\] "
+                                         r"\(did you mean 'max_motor_power_kw'\?\)"):
+        load_vsi_case(bad)
+    bad.write_text(head + rock + "[prodcut]\nscreen_mm = 4\n")
+    with pytest.raises(InputError, match=r"field 'prodcut': unknown table"):
+        load_vsi_case(bad)

@@ -74,7 +74,7 @@ def test_impossible_spec_is_reported_infeasible_with_its_miss(sand_evaluator):
     spec = ProductSpec("too fine", envelope=(EnvelopeLimit(1.0, 80.0, 100.0),))
     res = Optimizer("energy").run(sand_evaluator, spec, [Variable(SPEED, 45.0, 85.0)])
     assert not res.feasible and not res.best.feasible
-    assert "INFEASIBLE" in res.message
+    assert "INFEASIBLE" in res.message and "envelope 1 mm min" in res.message
     miss = res.best.violations()["spec: envelope 1 mm min"]
     # the closest setting is the finest product: the top of the machine's range
     assert res.best.settings[SPEED] == pytest.approx(85.0, abs=0.1)
@@ -83,6 +83,7 @@ def test_impossible_spec_is_reported_infeasible_with_its_miss(sand_evaluator):
     d = res.to_dict()
     assert d["feasible"] is False and d["spec_met"] is False
     assert d["miss"]["violations"]["spec: envelope 1 mm min"] == pytest.approx(miss)
+    assert f"envelope 1 mm min {miss:.3g} pp" in res.message
 
 
 def test_rate_and_motor_limits_hold_in_the_answer(sand_evaluator, sand_spec):
@@ -185,3 +186,64 @@ def test_baseline_and_unknown_names(sand_evaluator, sand_spec):
         Optimizer().run(sand_evaluator, sand_spec, [Variable("vsi.css_mm", 1.0, 2.0)])
     with pytest.raises(InputError, match="unknown objective"):
         Optimizer("cost")
+
+
+class Padded:
+    """The VSI case with a fourth, inert setting (so the design is a seeded Sobol set)."""
+
+    def __init__(self, inner):
+        self.inner, self.name = inner, "padded"
+
+    def parameters(self):
+        return self.inner.parameters() | {"x.inert": (None, None)}
+
+    def current(self):
+        return self.inner.current() | {"x.inert": 0.0}
+
+    def canonical(self, name):
+        return name if name == "x.inert" else self.inner.canonical(name)
+
+    def evaluate(self, settings):
+        return self.inner.evaluate({k: v for k, v in settings.items() if k != "x.inert"})
+
+
+def test_sobol_design_is_deterministic_for_a_seed(sand_evaluator, sand_spec):
+    vs = [Variable(SPEED, 45.0, 85.0), Variable("vsi.feed_rate_tph", 100.0, 250.0),
+          Variable("product.screen_mm", 3.5, 5.0), Variable("x.inert", 0.0, 1.0)]
+    ev = Padded(sand_evaluator)
+    a = Optimizer("energy", seed=7).run(ev, sand_spec, vs)
+    b = Optimizer("energy", seed=7).run(ev, sand_spec, vs)
+    c = Optimizer("energy", seed=8).run(ev, sand_spec, vs)
+    assert [e.settings for e in a.evaluations] == [e.settings for e in b.evaluations]
+    assert a.best.settings == b.best.settings and a.feasible
+    # another seed samples other points, but the constraints still hold in its answer
+    assert [e.settings for e in a.design] != [e.settings for e in c.design]
+    assert c.feasible and all(lim.ok for lim in c.best.outcome.limits) and c.best.check.met
+
+
+class Broken:
+    """An evaluator whose model never converges."""
+
+    name = "broken"
+
+    def parameters(self):
+        return {SPEED: (45.0, 85.0)}
+
+    def current(self):
+        return {SPEED: 70.0}
+
+    def canonical(self, name):
+        return SPEED
+
+    def evaluate(self, settings):
+        return Outcome(False, "recycle did not converge")
+
+
+def test_a_model_that_never_converges_is_reported_not_faked(sand_spec):
+    res = Optimizer("energy", pareto=True).run(Broken(), sand_spec, [Variable(SPEED, 45, 85)])
+    assert not res.feasible and res.n_failed == res.n_evaluations >= 41
+    assert res.pareto == []
+    assert "no answer at any setting" in res.message and "did not converge" in res.message
+    d = res.to_dict()
+    assert d["feasible"] is False and d["miss"]["violations"] == {"not converged": math.inf}
+    assert d["baseline"]["converged"] is False

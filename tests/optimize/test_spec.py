@@ -81,3 +81,16 @@ def test_spec_errors_name_file_row_and_field(tmp_path):
         load_spec(bad)
     with pytest.raises(InputError, match="unknown table"):
         spec_from_dict({"spec": {}, "envelop": []}, file="s.toml")
+
+
+def test_a_misspelt_key_is_refused_not_ignored():
+    """A typo must not silently drop a requirement (the filler limit, an envelope bound)."""
+    with pytest.raises(InputError, match=r"field 'max_filer_pct': unknown key in \[spec\] "
+                                         r"\(did you mean 'max_filler_pct'\?\)"):
+        spec_from_dict({"spec": {"max_filer_pct": 3.0, "min_rate_tph": 10.0}}, "s.toml")
+    with pytest.raises(InputError, match=r"s.toml, row 2, field 'min_pc'.*'min_pct'"):
+        spec_from_dict({"envelope": [{"sieve_mm": 1.0, "min_pct": 20.0},
+                                     {"sieve_mm": 4.0, "min_pc": 90.0}]}, "s.toml")
+    with pytest.raises(InputError, match=r"field 'tolerance': unknown key in \[target\]"):
+        spec_from_dict({"target": {"sieves_mm": [1.0], "passing_pct": [40.0],
+                                   "tolerance": 5.0}}, "s.toml")

@@ -139,3 +139,54 @@ def test_vsi_rock_from_the_material_database(tmp_path: Path, monkeypatch: pytest
     with pytest.raises(InputError) as err:
         load_flowsheet(write(tmp_path, text.replace("Källered (16 mm)", "Nowhere")))
     assert err.value.field == "vsi.material"
+
+
+@pytest.mark.parametrize(("change", "field", "words"), [
+    (("apertures_mm = [4.0]", 'apertures_mm = ["a"]'), "scr.apertures_mm",
+     "list of numbers"),
+    (("apertures_mm = [4.0]", 'apertures_mm = [4.0]\nd50_mm = [true]'), "scr.d50_mm",
+     "list of numbers"),
+    (("x63_mm = 6\nrr_n = 1.1", 'sieves_mm = [1, "x", 16]\npassing_pct = [10, 50, 100]'),
+     "feed.sieves_mm", "list of numbers"),
+    (("x63_mm = 6\nrr_n = 1.1", "sieves_mm = [1, 4, 16]\npassing_pct = [10, 5, 100]"),
+     "feed.passing_pct", "decreases"),
+    (('"scr.under -> fine.feed"', '"scr.under -> fine.feed", "scr.over -> fine.feed"'),
+     "scr.over", "port used twice"),
+])
+def test_values_of_the_wrong_kind_name_unit_and_field(tmp_path: Path, change: tuple[str, str],
+                                                      field: str, words: str) -> None:
+    """Text for a number, a bad inline feed curve, an outlet used twice: no traceback."""
+    text = GOOD.replace(*change)
+    assert text != GOOD
+    with pytest.raises(InputError) as err:
+        load_flowsheet(write(tmp_path, text))   # at load time, before any solve
+    assert err.value.field == field
+    assert words in err.value.message
+    assert err.value.file == str(tmp_path / "plant.toml")
+
+
+def test_one_aperture_may_be_written_without_a_list(tmp_path: Path) -> None:
+    fs = load_flowsheet(write(tmp_path, GOOD.replace("apertures_mm = [4.0]",
+                                                     "apertures_mm = 4.0")))
+    assert fs.units["scr"].apertures_mm == (4.0,)  # type: ignore[attr-defined]
+
+
+@pytest.mark.parametrize(("key", "value", "field"), [
+    ("screen.apertures_mm", "abc", "screen.apertures_mm"),
+    ("recycle_split.fractions", "[a,b]", "recycle_split.fractions"),
+    ("vsi.impacts", "abc", "vsi.impacts"),
+    ("vsi.beta", "abc", "vsi.beta"),
+    ("vsi.f_mat", "abc", "vsi.f_mat"),
+])
+def test_settings_of_the_wrong_kind_name_unit_and_parameter(key: str, value: str,
+                                                             field: str) -> None:
+    with pytest.raises(InputError) as err:
+        load_flowsheet(SAND_PLANT).with_settings({key: value})
+    assert err.value.field == field
+
+
+def test_unit_without_parameters_says_so() -> None:
+    with pytest.raises(InputError) as err:
+        load_flowsheet(SAND_PLANT).with_settings({"vsi_feed.speed": 1.0})
+    assert err.value.field == "vsi_feed.speed"
+    assert "has no parameters" in err.value.message

@@ -133,3 +133,69 @@ def test_overloaded_screen_is_a_capacity_violation() -> None:
     assert res.capacity_violations["screen"] > 1.0
     assert any("overloaded" in w for w in res.warnings)
     assert res.mass_balance_error < 1e-9
+
+
+def test_hard_rock_loops_match_an_independent_fixed_point() -> None:
+    """Both loops solved directly: cone y = X T_s (j + y), VSI z = T_1 A (0.7 u + z)."""
+    fs = load_flowsheet(HARD_ROCK_PLANT)
+    res = solve(fs)
+    g = fs.grid
+    n = g.n_classes
+    x = g.representative_mm
+    j = res.streams["jaw.product"].stream.class_tph
+    cone = fs.units["cone"]
+    t_s = 1.0 - np.exp(-0.693 * (x / (0.9 * 31.5)) ** 3.5)         # scalping screen, Plitt
+    m1 = cone.product_matrix(g) * t_s[None, :]  # type: ignore[attr-defined]
+    y = np.linalg.solve(np.eye(n) - m1, m1 @ j)
+    under = (1.0 - t_s) * (j + y)                                  # to the road-base split
+    vsi = VSICrusher(0.42, 60.0, RockParameters(0.8, 18.61, 0.92))
+    a = np.column_stack([vsi.product_fractions(g, e, [60.0])[0] for e in np.eye(n)])
+    t_1 = 1.0 - np.exp(-0.693 * (x / (0.95 * 16.0)) ** 5.0)        # sand screen top deck
+    m2 = t_1[:, None] * a
+    z = np.linalg.solve(np.eye(n) - m2, m2 @ (0.7 * under))
+    scale = 1e-9 * res.fresh_feed_tph
+    np.testing.assert_allclose(res.streams["cone.product"].stream.class_tph, y, rtol=1e-8,
+                               atol=scale)
+    np.testing.assert_allclose(res.streams["sand_screen.over1"].stream.class_tph, z,
+                               rtol=1e-8, atol=scale)
+    assert res.circulating_loads["cone.product"] == pytest.approx(100.0 * y.sum() / 300.0,
+                                                                  rel=1e-8)
+    assert res.circulating_loads["sand_screen.over1"] == pytest.approx(
+        100.0 * z.sum() / 300.0, rel=1e-8)
+    # against each circuit's own new feed: the jaw product, and 70 % of the screen undersize
+    assert res.circuit_loads["cone.product"] == pytest.approx(100.0 * y.sum() / j.sum(),
+                                                              rel=1e-8)
+    assert res.circuit_loads["sand_screen.over1"] == pytest.approx(
+        100.0 * z.sum() / (0.7 * under.sum()), rel=1e-8)
+    assert 0.7 * under.sum() == pytest.approx(210.0, rel=1e-9)
+    assert res.to_dict()["circuit_loads"] == res.circuit_loads
+
+
+def test_user_grid_of_300_equal_classes() -> None:
+    """A lab-screen grid (0.1 mm steps to 30 mm): the loop closes and mass balances."""
+    from vsikit.plant import SolverOptions
+
+    g = SizeGrid(tuple(0.1 * (k + 1) for k in range(300)))
+    fs = cone_circuit(css_mm=6.0, aperture_mm=4.0)
+    fs = type(fs)(fs.units, fs.connections, grid=g, solver=SolverOptions(), name="lab")
+    res = solve(fs)
+    assert g.n_classes == 300 and res.converged, res.message
+    assert res.mass_balance_error < 1e-9
+    d = res.to_dict()["streams"]["screen.under"]
+    assert len(d["passing_pct"]) == 300
+    assert d["P80_mm"] < 0.8 * res.streams["mix.out"].p80_mm
+    # the Plitt cut on this grid: the undersize is (1 - T) of the screen feed, class by class
+    t = 1.0 - np.exp(-0.693 * (g.representative_mm / (0.9 * 4.0)) ** 3.0)
+    np.testing.assert_allclose(res.streams["screen.under"].stream.class_tph,
+                               (1.0 - t) * res.streams["mix.out"].stream.class_tph,
+                               rtol=1e-12, atol=1e-12)
+
+
+def test_moisture_rides_on_every_stream_of_the_table() -> None:
+    res = solve(load_flowsheet(HARD_ROCK_PLANT))      # 2 % moisture on the run-of-mine feed
+    table = res.stream_table()
+    np.testing.assert_allclose(table["moisture (%)"].to_numpy(), 2.0, rtol=1e-9)
+    water_in = res.streams["rom.out"].water_tph
+    assert water_in == pytest.approx(300.0 * 2.0 / 98.0)
+    assert sum(p.water_tph for p in res.products.values()) == pytest.approx(water_in, rel=1e-9)
+    assert "moisture (%)" not in solve(load_flowsheet(SAND_PLANT)).stream_table()

@@ -177,3 +177,29 @@ def test_aliases_set_the_right_deck() -> None:
     assert scr.with_param("aperture_mm", 5.6).apertures_mm == (8.0, 5.6)   # type: ignore
     assert scr.with_param("deck1_aperture_mm", 11.2).apertures_mm == (11.2, 4.0)  # type: ignore
     assert Splitter(name="s").with_param("fraction", 0.2).fractions == (0.2, 0.8)  # type: ignore
+
+
+def test_jaw_css_below_top_size_is_finer_and_smaller_css_draws_more() -> None:
+    s = feed(WIDE, 180.0, 1.1, 300.0)
+    outs = [JawCrusher(name="jaw", css_mm=css).run({"feed": s}, WIDE) for css in (150, 110, 80)]
+    assert all(css < s.psd().top_size_mm for css in (150, 110, 80))
+    p80 = [o.streams["product"].psd().p80_mm for o in outs]
+    assert p80[0] < 0.9 * s.psd().p80_mm
+    assert p80[0] > p80[1] > p80[2]
+    power = [o.power_kw for o in outs]
+    assert power[0] < power[1] < power[2]
+
+
+def test_feed_rate_lowers_k1_and_fines_the_product() -> None:
+    """Choke feeding: K1 = k1_css_ratio CSS - k1_tph_mm Q / 100."""
+    cone = ConeCrusher(name="cone", css_mm=16.0, k1_tph_mm=2.0)
+    light, heavy = feed(x63=35.0, tph=100.0), feed(x63=35.0, tph=400.0)
+    a = cone.run({"feed": light}, GRID)
+    b = cone.run({"feed": heavy}, GRID)
+    assert a.info["K1_mm"] == pytest.approx(0.8 * 16.0 - 2.0)
+    assert b.info["K1_mm"] == pytest.approx(0.8 * 16.0 - 8.0)
+    assert b.streams["product"].psd().p80_mm < a.streams["product"].psd().p80_mm
+    plain = ConeCrusher(name="cone", css_mm=16.0)     # k1_tph_mm = 0: rate has no effect
+    np.testing.assert_array_equal(plain.product_matrix(GRID, 100.0),
+                                  plain.product_matrix(GRID, 400.0))
+    assert not np.allclose(cone.product_matrix(GRID, 100.0), cone.product_matrix(GRID, 400.0))

@@ -9,35 +9,40 @@ import typer
 
 from vsikit.cli.common import EXIT_NOT_MET, emit_json, user_errors
 
-OPTIMIZE_HELP = """Choose settings that meet a product spec at least energy, filler or most yield.
+OPTIMIZE_HELP = """Choose settings that meet a product spec at least energy, filler or
+most yield.
 
-CASE is a single-VSI case file (see examples/cases/), a site file with [[cut]] belt cuts
-(the rock is calibrated first) or a plant flowsheet (examples/plants/). Each --vary
-NAME=LOW:HIGH[:POINTS] is a decision variable ("unit.parameter"). The chosen setting
-always meets the spec and every machine limit; when no setting can, the closest one is
-printed as INFEASIBLE with its misses, and the exit code is 3.
+CASE is a single-VSI case file (see examples/cases/), a site file with belt
+cuts (its rock is calibrated first) or a plant flowsheet (examples/plants/).
+Each --vary NAME=LOW:HIGH[:POINTS] is a decision variable ("unit.parameter").
+The chosen setting always meets the spec and every machine limit; when no
+setting can, the closest one is printed as INFEASIBLE with its misses, and
+the exit code is 3.
 
 Examples:
 
-  vsikit optimize examples/cases/vsi_sand.toml --spec examples/specs/sand_0_4.toml
-  --vary vsi.tip_speed_m_s=45:85
+  vsikit optimize examples/cases/vsi_sand.toml
+    --spec examples/specs/sand_0_4.toml --vary vsi.tip_speed_m_s=45:85
 
-  vsikit optimize examples/plants/vsi_sand_plant.toml --spec examples/specs/sand_0_4.toml
-  --vary vsi.tip_speed_m_s=45:85 --vary screen.aperture_mm=3.5:5 --pareto --json
+  vsikit optimize examples/plants/vsi_sand_plant.toml
+    --spec examples/specs/sand_0_4.toml --vary vsi.tip_speed_m_s=45:85
+    --vary screen.aperture_mm=3.5:5 --pareto --json
 
   vsikit optimize CASE.toml --spec SPEC.toml --vary vsi.tip_speed_m_s=45:85
-  --objective yield --report out/opt
+    --objective yield --report out/opt
 """
 
-SWEEP_HELP = """What-if sweep: product, energy, filler and yield over one or two settings.
+SWEEP_HELP = """What-if sweep: product, energy, filler and yield over one or two
+settings.
 
 Examples:
 
-  vsikit sweep examples/cases/vsi_sand.toml --spec examples/specs/sand_0_4.toml
-  --vary vsi.tip_speed_m_s=45:85:9
+  vsikit sweep examples/cases/vsi_sand.toml
+    --spec examples/specs/sand_0_4.toml --vary vsi.tip_speed_m_s=45:85:9
 
   vsikit sweep PLANT.toml --spec SPEC.toml --vary vsi.tip_speed_m_s=50:80
-  --vary screen.aperture_mm=3.5:5 --points 5 --csv sweep.csv --report out/sweep
+    --vary screen.aperture_mm=3.5:5 --points 5 --csv sweep.csv
+    --report out/sweep
 """
 
 CaseArg = Annotated[Path, typer.Argument(help="VSI case, site or plant TOML file.")]

@@ -7,6 +7,7 @@ A dump file holds one snapshot: ``ITEM: TIMESTEP``, a count, the box, then ``ITE
 from __future__ import annotations
 
 import io
+import os
 from pathlib import Path
 
 import numpy as np
@@ -31,15 +32,30 @@ def read_dump(path: str | Path) -> tuple[int, NDArray[np.float64]]:
 
 
 def split_dump(raw: bytes) -> tuple[int, int, bytes]:
-    """Step, number of columns and the data block of one dump file's bytes."""
-    mark = raw.find(b"ITEM: ENTRIES")
+    """Step, number of columns and the data block of one dump snapshot's bytes."""
+    return _snapshot(raw[raw.find(b"\n") + 1:])
+
+
+def _snapshot(piece: bytes) -> tuple[int, int, bytes]:
+    # piece: a snapshot from the line after ``ITEM: TIMESTEP`` on
+    mark = piece.find(b"ITEM: ENTRIES")
     if mark < 0:
-        mark = raw.find(b"ITEM: ATOMS")
-    step = int(raw.split(b"\n", 2)[1])
-    eol = raw.find(b"\n", mark)
-    ncol = len(raw[mark:eol].split()) - 2
-    data = raw[eol + 1:]
+        mark = piece.find(b"ITEM: ATOMS")
+    step = int(piece[:piece.find(b"\n")])
+    eol = piece.find(b"\n", mark)
+    ncol = len(piece[mark:eol].split()) - 2
+    data = piece[eol + 1:]
     return step, ncol, data if data.strip() else b""
+
+
+def split_snapshots(raw: bytes) -> list[tuple[int, int, bytes]]:
+    """Step, number of columns and data block of each snapshot in a dump file's bytes.
+
+    >>> one = b"ITEM: TIMESTEP\\n{}\\nITEM: NUMBER OF ENTRIES\\n1\\nITEM: ENTRIES a b\\n1 {}\\n"
+    >>> split_snapshots(one.replace(b"{}", b"5") + one.replace(b"{}", b"10"))
+    [(5, 2, b'1 5\\n'), (10, 2, b'1 10\\n')]
+    """
+    return [_snapshot(p) for p in raw.split(b"ITEM: TIMESTEP\n") if p.strip()]
 
 
 def parse_rows(data: bytes, ncol: int) -> NDArray[np.float64]:
@@ -51,3 +67,90 @@ def parse_rows(data: bytes, ncol: int) -> NDArray[np.float64]:
     frame = pd.read_csv(io.BytesIO(data), sep=" ", header=None, usecols=range(ncol),
                         dtype=np.float64, engine="c")
     return frame.to_numpy()
+
+
+def read_bytes(path: str | Path) -> bytes:
+    """The whole content of a file, with as few system calls as possible."""
+    fd = os.open(path, os.O_RDONLY)
+    try:
+        size = os.fstat(fd).st_size
+        data = os.read(fd, size + 1)
+        if len(data) <= size:  # the usual case: all of it in one read
+            return data
+        chunks = [data]  # the file grew since fstat
+        while chunk := os.read(fd, 1 << 20):
+            chunks.append(chunk)
+        return b"".join(chunks)
+    finally:
+        os.close(fd)
+
+
+def parse_blocks(blocks: list[bytes], ncol: int) -> list[NDArray[np.float64]]:
+    """Rows of several data blocks with the same columns, parsed in one pass.
+
+    >>> [b.tolist() for b in parse_blocks([b"1 2\\n3 4\\n", b"", b"5 6"], 2)]
+    [[[1.0, 2.0], [3.0, 4.0]], [], [[5.0, 6.0]]]
+    """
+    blocks = [b if not b or b.endswith(b"\n") else b + b"\n" for b in blocks]
+    counts = [b.count(b"\n") for b in blocks]
+    rows = parse_rows(b"".join(blocks), ncol).reshape(-1, max(ncol, 1))
+    if len(rows) != sum(counts):  # unexpected layout (blank lines): block by block
+        return [parse_rows(b, ncol).reshape(-1, max(ncol, 1)) for b in blocks]
+    return np.split(rows, np.cumsum(counts)[:-1])
+
+
+def new_contacts(keys: NDArray[np.int64], file_index: NDArray[np.intp], n_files: int,
+                 prev: NDArray[np.int64]) -> tuple[NDArray[np.intp], NDArray[np.int64]]:
+    """First record of each contact key that is absent from the dump before, in one pass.
+
+    ``keys`` are the contact keys of consecutive dumps concatenated, ``file_index`` the dump
+    (0 .. ``n_files`` - 1) of each row and ``prev`` the keys of the dump before the first.
+    Returns the row indices (ascending) of the new contacts and the sorted keys of the last
+    dump (the ``prev`` of the next call).
+
+    >>> keys = np.array([7, 8, 8, 9, 7, 7])
+    >>> rows, last = new_contacts(keys, np.array([0, 0, 0, 1, 2, 2]), 3, np.array([7]))
+    >>> rows.tolist(), last.tolist()  # 8 new in dump 0, 9 in dump 1, 7 back in dump 2
+    ([1, 3, 4], [7])
+    """
+    n_prev = len(prev)
+    k = np.concatenate([np.asarray(prev, dtype=np.int64), keys.astype(np.int64)])
+    f = np.concatenate([np.full(n_prev, -1, dtype=np.intp), file_index.astype(np.intp)])
+    order = np.lexsort((f, k))  # by key, then dump; stable: first record of a dump first
+    ks, fs = k[order], f[order]
+    same_key = np.zeros(len(ks), dtype=bool)
+    same_key[1:] = ks[1:] == ks[:-1]
+    first = np.ones(len(ks), dtype=bool)
+    first[1:] = ~same_key[1:] | (fs[1:] != fs[:-1])
+    before = np.zeros(len(ks), dtype=bool)  # the key was in the previous dump
+    before[1:] = same_key[1:] & (fs[:-1] == fs[1:] - 1)
+    new = order[first & ~before & (fs >= 0)] - n_prev
+    last = np.unique(keys[file_index == n_files - 1]).astype(np.int64)
+    return np.sort(new), last
+
+
+_ORDER = {"atoms": 0, "wall": 1, "pair": 2}
+
+
+def complete_dumps(dump_dir: str, final: bool) -> list[tuple[int, int, str, str]]:
+    """``(step, order, kind, path)`` of the dump files in ``dump_dir`` that are complete,
+    sorted by step (in a file's name: its first step) and kind.
+
+    While the engine runs (``final`` false), the newest file of each kind may still be being
+    written: only files named below it are complete (for wall and pair dumps, below the
+    older of the two newest, so that both kinds of a step are read together).
+    """
+    if not os.path.isdir(dump_dir):
+        return []
+    found = []
+    for name in os.listdir(dump_dir):
+        prefix, _, suffix = name.partition(".")
+        if prefix in _ORDER and suffix.isdigit():
+            found.append((int(suffix), _ORDER[prefix], prefix, os.path.join(dump_dir, name)))
+    if not final:
+        newest: dict[str, int] = {}
+        for step, _, kind, _ in found:
+            newest[kind] = max(newest.get(kind, -1), step)
+        contacts = min(newest.get("wall", 1 << 62), newest.get("pair", 1 << 62))
+        found = [f for f in found if f[0] < (newest["atoms"] if f[2] == "atoms" else contacts)]
+    return sorted(found)

@@ -30,7 +30,13 @@ import pyarrow.parquet as pq
 from numpy.typing import NDArray
 
 from vsikit.dem.contact import impact_speed_m_s
-from vsikit.dem.dumps import parse_rows, split_dump
+from vsikit.dem.dumps import (
+    complete_dumps,
+    new_contacts,
+    parse_blocks,
+    read_bytes,
+    split_snapshots,
+)
 
 EVENT_SCHEMA = pa.schema([
     ("time_s", pa.float64()), ("step", pa.int64()), ("kind", pa.string()),
@@ -43,21 +49,6 @@ EVENT_SCHEMA = pa.schema([
     ("x_m", pa.float64()), ("y_m", pa.float64()), ("z_m", pa.float64()),
     ("radius_m", pa.float64()), ("height_m", pa.float64()),
 ])
-
-_ORDER = {"atoms": 0, "wall": 1, "pair": 2}
-
-
-def _first_new(keys: NDArray[np.int64], prev: frozenset[int]) -> tuple[list[int], frozenset]:
-    """Row indices of the first record of each key absent from ``prev``, and the key set."""
-    seen: set[int] = set()
-    new: list[int] = []
-    for i, k in enumerate(keys.tolist()):
-        if k not in seen:
-            seen.add(k)
-            if k not in prev:
-                new.append(i)
-    return new, frozenset(seen)
-
 
 class EventParser:
     """Turns dump files into event rows; see the module docstring.
@@ -81,19 +72,22 @@ class EventParser:
     exit_radius_m:
         Record each particle's velocity at the first atoms dump beyond this radius (its
         exit from the rotor); None: not recorded.
-    flush_rows, batch_files:
-        Rows buffered before a Parquet row group is written, and dump files read and parsed
-        together: with the last dump's contact keys and one entry per particle, these
-        bound the parser's memory whatever the run length.
+    flush_rows, batch_files, batch_bytes:
+        Rows buffered before a Parquet row group is written, and dump files (and at most
+        how many bytes of them, beyond one step's files) read and parsed together: with the
+        last dump's contact keys and one entry per particle, these bound the parser's
+        memory whatever the run length.
     """
 
     def __init__(self, run_dir: str | Path, mesh_kinds: dict[int, str], time_step_s: float,
                  snapshot_every: int = 0, part: int = 0, flush_rows: int = 50_000,
                  contact: tuple[float, float, float, float] | None = None,
-                 exit_radius_m: float | None = None, batch_files: int = 256) -> None:
+                 exit_radius_m: float | None = None, batch_files: int = 256,
+                 batch_bytes: int = 8 << 20) -> None:
         self.run_dir = Path(run_dir)
         self.contact = contact
-        self.batch_files = batch_files
+        self.batch_files, self.batch_bytes = batch_files, batch_bytes
+        self._last = {"atoms": -1, "wall": -1, "pair": -1}  # newest step parsed, per kind
         self.exit_radius_m = exit_radius_m
         self.mesh_kinds = mesh_kinds
         self.dt = time_step_s
@@ -107,8 +101,8 @@ class EventParser:
         self._pending: list[dict[str, NDArray]] = []
         self._raw: list[dict[str, NDArray]] = []
         self._raw_rows = 0
-        self.prev_wall: frozenset[int] = frozenset()
-        self.prev_pair: frozenset[int] = frozenset()
+        self.prev_wall: NDArray[np.int64] = np.empty(0, dtype=np.int64)
+        self.prev_pair: NDArray[np.int64] = np.empty(0, dtype=np.int64)
         self.snapshots: dict[int, tuple[list[int], list[int]]] = {}
         self.radius = np.full(1024, np.nan)
         self.mass = np.full(1024, np.nan)
@@ -118,7 +112,8 @@ class EventParser:
         self.final_atoms: NDArray[np.float64] | None = None
         self.final_step = -1
         self.n_events = 0
-        self.n_dumps = 0
+        self.n_dumps = 0  # dump snapshots parsed (one per kind and dump step)
+        self.n_files = 0
         self.n_records = 0
 
     # -- particles ------------------------------------------------------------------------
@@ -173,44 +168,45 @@ class EventParser:
                     o[:, 5] * ux + o[:, 6] * uy, -o[:, 5] * uy + o[:, 6] * ux])
 
     # -- contacts -------------------------------------------------------------------------
-    def _wall(self, step: int, rows: NDArray[np.float64]) -> None:
-        if rows.size == 0:
-            self.prev_wall = frozenset()
-            return
-        mesh = rows[:, 12].astype(np.int64)
-        pid = rows[:, 14].astype(np.int64)
-        keys = mesh * 1_000_000_000 + pid
-        new, self.prev_wall = _first_new(keys, self.prev_wall)
-        if not new:
-            return
-        idx = np.asarray(new)
+    def _contacts(self, kind: str, steps: list[int], blocks: list[NDArray[np.float64]],
+                  at: set[int]) -> dict[int, NDArray[np.int64]]:
+        """New contacts of consecutive dumps of one kind, in one vectorised pass; returns
+        the contact keys at the steps in ``at`` (for restart snapshots)."""
+        sizes = [len(b) for b in blocks]
+        rows = np.concatenate(blocks) if blocks else np.empty((0, 19))
+        fidx = np.repeat(np.arange(len(blocks)), sizes)
+        if kind == "wall":  # contact point, centre, wall vel, particle vel, mesh, tri, id
+            a, b = rows[:, 12].astype(np.int64), rows[:, 14].astype(np.int64)
+            keys = a * 1_000_000_000 + b
+        else:  # centre 1, centre 2, vel 1, vel 2, id 1, id 2
+            a, b = rows[:, 12].astype(np.int64), rows[:, 13].astype(np.int64)
+            keys = np.minimum(a, b) * 1_000_000_000 + np.maximum(a, b)
+        prev = self.prev_wall if kind == "wall" else self.prev_pair
+        idx, last = new_contacts(keys, fidx, len(blocks), prev)
+        snap = {s: np.unique(keys[fidx == i]) for i, s in enumerate(steps) if s in at}
+        if kind == "wall":
+            self.prev_wall = last
+        else:
+            self.prev_pair = last
+        if idx.size == 0:
+            return snap
         r = rows[idx]
-        normal = r[:, 3:6] - r[:, 0:3]
-        normal /= np.maximum(np.linalg.norm(normal, axis=1, keepdims=True), 1e-300)
-        self._emit({"step": np.full(idx.size, step), "mesh": mesh[idx], "id1": pid[idx],
-                    "id2": np.full(idx.size, -1), "vrel": r[:, 9:12] - r[:, 6:9],
-                    "normal": normal, "pos": r[:, 0:3], "delta": r[:, 18]})
-
-    def _pair(self, step: int, rows: NDArray[np.float64]) -> None:
-        if rows.size == 0:
-            self.prev_pair = frozenset()
-            return
-        a = rows[:, 12].astype(np.int64)
-        b = rows[:, 13].astype(np.int64)
-        lo, hi = np.minimum(a, b), np.maximum(a, b)
-        keys = lo * 1_000_000_000 + hi
-        new, self.prev_pair = _first_new(keys, self.prev_pair)
-        if not new:
-            return
-        idx = np.asarray(new)
-        r = rows[idx]
+        step = np.asarray(steps, dtype=np.int64)[fidx[idx]]
+        if kind == "wall":
+            normal = r[:, 3:6] - r[:, 0:3]
+            normal /= np.maximum(np.linalg.norm(normal, axis=1, keepdims=True), 1e-300)
+            self._emit({"step": step, "mesh": a[idx], "id1": b[idx],
+                        "id2": np.full(idx.size, -1), "vrel": r[:, 9:12] - r[:, 6:9],
+                        "normal": normal, "pos": r[:, 0:3], "delta": r[:, 18]})
+            return snap
         normal = r[:, 0:3] - r[:, 3:6]
         dist = np.maximum(np.linalg.norm(normal, axis=1, keepdims=True), 1e-300)
         normal /= dist
-        self._emit({"step": np.full(idx.size, step), "mesh": np.full(idx.size, -1),
-                    "id1": a[idx], "id2": b[idx], "vrel": r[:, 6:9] - r[:, 9:12],
-                    "normal": normal, "pos": 0.5 * (r[:, 0:3] + r[:, 3:6]),
-                    "_weights": dist[:, 0], "delta": r[:, 18]})
+        self._emit({"step": step, "mesh": np.full(idx.size, -1), "id1": a[idx],
+                    "id2": b[idx], "vrel": r[:, 6:9] - r[:, 9:12], "normal": normal,
+                    "pos": 0.5 * (r[:, 0:3] + r[:, 3:6]), "_weights": dist[:, 0],
+                    "delta": r[:, 18]})
+        return snap
 
     def _emit(self, block: dict[str, NDArray]) -> None:
         if "_weights" not in block:
@@ -295,76 +291,75 @@ class EventParser:
         self._buffer, self._buffered = [], 0
 
     # -- files ----------------------------------------------------------------------------
-    def _process_batch(self, batch: list[tuple[int, int, str, str]]) -> int:
-        """Read a batch of dump files, parse each kind's numbers in one pass, dispatch."""
-        pieces = []
-        for step, _, kind, path in batch:
-            with open(path, "rb") as fh:
-                _, ncol, data = split_dump(fh.read())
-            pieces.append((step, kind, ncol, data))
-        parsed: dict[int, NDArray[np.float64]] = {}
+    def _process_batch(self, batch: list[tuple[str, bytes]]) -> int:
+        """Parse a batch of dump files (kind, bytes) of whole steps; return snapshots."""
+        pieces: dict[str, list[tuple[int, int, bytes]]] = {"atoms": [], "wall": [], "pair": []}
+        for kind, raw in batch:
+            for step, ncol, data in split_snapshots(raw):
+                if step <= self._last[kind]:  # the step between two chunks, written twice
+                    continue
+                self._last[kind] = step
+                pieces[kind].append((step, ncol, data))
+        if pieces["atoms"]:
+            ncol = max(n for _, n, _ in pieces["atoms"])
+            for (step, *_), rows in zip(pieces["atoms"], parse_blocks(
+                    [d for *_, d in pieces["atoms"]], ncol), strict=True):
+                self.n_records += len(rows)
+                self._atoms(step, rows)
+        at = {s for s, *_ in pieces["pair"] if self.snapshot_every
+              and s % self.snapshot_every == 0}
+        before = {"wall": self.prev_wall, "pair": self.prev_pair}
+        snaps: dict[str, dict[int, NDArray[np.int64]]] = {}
         for kind in ("wall", "pair"):
-            idx = [i for i, p in enumerate(pieces) if p[1] == kind and p[3]]
-            if not idx:
+            if not pieces[kind]:
+                snaps[kind] = {}
                 continue
-            ncol = pieces[idx[0]][2]
-            blocks = [pieces[i][3] if pieces[i][3].endswith(b"\n") else pieces[i][3] + b"\n"
-                      for i in idx]
-            counts = [blk.count(b"\n") for blk in blocks]
-            rows = parse_rows(b"".join(blocks), ncol)
-            if len(rows) != sum(counts):  # unexpected layout: parse file by file
-                for i in idx:
-                    parsed[i] = parse_rows(pieces[i][3], ncol)
-                continue
-            for i, part in zip(idx, np.split(rows, np.cumsum(counts)[:-1]), strict=True):
-                parsed[i] = part
-        handlers = {"atoms": self._atoms, "wall": self._wall, "pair": self._pair}
-        for i, (step, kind, ncol, data) in enumerate(pieces):
-            if kind == "atoms":
-                rows = parse_rows(data, ncol)
-            else:
-                rows = parsed.get(i, np.empty((0, max(ncol, 1))))
-            self.n_records += len(rows)
-            handlers[kind](step, rows)
-            if kind == "pair" and self.snapshot_every and step % self.snapshot_every == 0:
-                self.snapshots[step] = (sorted(self.prev_wall), sorted(self.prev_pair))
-                for old in sorted(self.snapshots)[:-2]:
-                    del self.snapshots[old]
-        for *_, path in batch:
-            os.unlink(path)
-        return len(batch)
+            ncol = max(n for _, n, _ in pieces[kind])
+            blocks = parse_blocks([d for *_, d in pieces[kind]], ncol)
+            self.n_records += sum(len(b) for b in blocks)
+            snaps[kind] = self._contacts(kind, [s for s, *_ in pieces[kind]], blocks, at)
+        for s in sorted(at):
+            wall = snaps["wall"].get(s, before["wall"])
+            self.snapshots[s] = (wall.tolist(), snaps["pair"][s].tolist())
+        for old in sorted(self.snapshots)[:-2]:
+            del self.snapshots[old]
+        return sum(len(v) for v in pieces.values())
 
     def process(self, final: bool = False) -> int:
-        """Parse and delete every complete dump (all of them when ``final``); return count.
+        """Parse and delete every complete dump file (all of them when ``final``); return
+        the number of dump snapshots parsed.
 
-        While the engine runs, the newest dump step may still be being written, so only
-        steps below it are taken.
+        While the engine runs, only complete files are taken (see
+        :func:`~vsikit.dem.dumps.complete_dumps`); a file may hold one dump step or a
+        chunk of them (:func:`~vsikit.dem.script.chunk_steps`), a step repeated at the start
+        of the next chunk is skipped. Files are read in batches of whole steps of at most
+        ``batch_files`` files or ``batch_bytes`` bytes, so memory stays bounded.
         """
-        dump_dir = os.path.join(self.run_dir, "dumps")
-        if not os.path.isdir(dump_dir):
-            return 0
-        found = []
-        for name in os.listdir(dump_dir):
-            prefix, _, suffix = name.partition(".")
-            if prefix in _ORDER and suffix.isdigit():
-                found.append((int(suffix), _ORDER[prefix], prefix, os.path.join(dump_dir, name)))
-        if not found:
-            return 0
-        newest = max(f[0] for f in found)
-        found.sort()
-        if not final:
-            found = [f for f in found if f[0] < newest]
-        count = 0
-        for start in range(0, len(found), self.batch_files):
-            count += self._process_batch(found[start:start + self.batch_files])
+        found = complete_dumps(os.path.join(self.run_dir, "dumps"), final)
+        count, size = 0, 0
+        batch: list[tuple[str, bytes]] = []
+        paths: list[str] = []
+        for i, (step, _, kind, path) in enumerate(found):
+            raw = read_bytes(path)
+            batch.append((kind, raw))
+            paths.append(path)
+            size += len(raw)
+            last = i + 1 == len(found)
+            if last or (found[i + 1][0] != step and (len(batch) >= self.batch_files
+                                                     or size >= self.batch_bytes)):
+                count += self._process_batch(batch)
+                for p in paths:
+                    os.unlink(p)
+                batch, paths, size = [], [], 0
         self._drain()
         self.n_dumps += count
+        self.n_files += len(found)
         return count
 
     def restore(self, snapshot: tuple[list[int], list[int]]) -> None:
         """Contact keys active at the restart step (from :meth:`state`)."""
-        self.prev_wall = frozenset(int(k) for k in snapshot[0])
-        self.prev_pair = frozenset(int(k) for k in snapshot[1])
+        self.prev_wall = np.unique(np.asarray(snapshot[0], dtype=np.int64))
+        self.prev_pair = np.unique(np.asarray(snapshot[1], dtype=np.int64))
 
     def close(self) -> None:
         """Write the last rows, the per-particle table and the final particle snapshot."""

@@ -148,16 +148,22 @@ def run_case(run_dir: str | Path, n_ranks: int = 1, max_wall_s: float | None = N
         # from a dump older than the newest one, so that restart file was complete
         usable = [s for s in restarts if str(s) in snapshots]
         resume_step = max(usable) if usable else None
+    feed_done = status.get("feed_done_step")
     if resume_step is None:
         _clean(run_dir)
         script = "in.vsi"
+        feed_done = None
     else:
         for p in (run_dir / "dumps").iterdir():
             p.unlink()
         truncate_parts(run_dir, resume_step)
         script = "in.resume"
-        (run_dir / script).write_text(input_script(case, case_meshes(case),
-                                                   restart_file=f"restart.{resume_step}"))
+        text = input_script(case, case_meshes(case), restart_file=f"restart.{resume_step}")
+        if feed_done is not None and resume_step >= feed_done:
+            # restarts written after the feed ended carry no state of the feed: a new
+            # insertion fix would feed the particles again
+            text = _without_feed(text)
+        (run_dir / script).write_text(text)
     kinds = {int(k): v for k, v in json.loads((run_dir / "meshes.json").read_text()).items()}
     restart_every = case.every(case.run.restart_interval_s)
     n_part = len(list((run_dir / "events").glob("part-*.parquet"))) \
@@ -175,7 +181,8 @@ def run_case(run_dir: str | Path, n_ranks: int = 1, max_wall_s: float | None = N
     log, screen = run_dir / "log.lammps", run_dir / "screen.txt"
     log.unlink(missing_ok=True)
     cmd = engine.command(script, n_ranks, log.name, screen.name)
-    _write_status(run_dir, {"status": "running", "n_ranks": n_ranks, "command": cmd})
+    _write_status(run_dir, {"status": "running", "n_ranks": n_ranks, "command": cmd,
+                            "feed_done_step": feed_done})
     t0 = time.perf_counter()
     parse_s = 0.0
     last_step = resume_step or 0
@@ -223,9 +230,8 @@ def run_case(run_dir: str | Path, n_ranks: int = 1, max_wall_s: float | None = N
         if (rc != 0 and attempt == 0 and resume_step is not None
                 and "'start' step can not be before current step" in screen_text):
             # the feed had ended before the restart step: resume without the insertion fix
-            text = (run_dir / script).read_text().splitlines()
-            (run_dir / script).write_text("\n".join(
-                ln for ln in text if not ln.startswith("fix ins ")) + "\n")
+            (run_dir / script).write_text(_without_feed((run_dir / script).read_text()))
+            _write_status(run_dir, {"feed_done_step": resume_step})
             continue
         break
     wall_s = time.perf_counter() - t0
@@ -261,6 +267,11 @@ def run_case(run_dir: str | Path, n_ranks: int = 1, max_wall_s: float | None = N
                             "particles_at_end": particles, "snapshots": {}})
     return RunResult("complete", case.n_steps, parser.n_events, parser.n_dumps, wall_s, parse_s,
                      resume_step)
+
+
+def _without_feed(script: str) -> str:
+    """The input script without its particle insertion fix."""
+    return "\n".join(ln for ln in script.splitlines() if not ln.startswith("fix ins ")) + "\n"
 
 
 def _stop(proc: subprocess.Popen) -> None:

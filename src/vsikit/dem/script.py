@@ -1,10 +1,15 @@
 """LIGGGHTS input scripts for a case: Hertz-Mindlin contacts, meshes, feed, dumps, restarts.
 
-The script writes three kinds of dump into ``dumps/``, one file per dump step (so each can be
-parsed and deleted while the run goes on): ``wall.<step>`` and ``pair.<step>`` (local dumps
-of every active contact, every :attr:`~vsikit.dem.case.Case.dump_every` steps, at most a
-quarter of the shortest contact's duration) and ``atoms.<step>`` (id, position, velocity,
-radius and mass of every particle). Restart files are ``restart.<step>``.
+The script writes three kinds of dump into ``dumps/``: ``wall.<step>`` and ``pair.<step>``
+(local dumps of every active contact, every :attr:`~vsikit.dem.case.Case.dump_every` steps,
+at most a quarter of the shortest contact's duration) and ``atoms.<step>`` (id, position,
+velocity, radius and mass of every particle). So that the parser pays the cost of a file
+(open, read, delete) once per many dump steps, the rotor and crusher stages run in chunks of
+:func:`chunk_steps` steps, each writing its contact dumps into one file named after its first
+step; a chunk's file is complete (and can be parsed and deleted while the run goes on) once
+the next chunk's file exists. The step between two chunks is written in both files (the
+parser skips the repeat). The channel stage writes one file per dump step. Restart files
+are ``restart.<step>``.
 
 Examples
 --------
@@ -118,17 +123,54 @@ def feed_lines(case: Case) -> list[str]:
     return lines
 
 
-def output_lines(case: Case) -> list[str]:
-    """Integration, local and atom dumps, thermo output and restart files."""
+#: Contact rows a chunk's dump file may hold (about 200 bytes each): bounds its size.
+CHUNK_ROWS = 100_000
+
+
+def chunk_steps(case: Case) -> int:
+    """Steps per chunk: at most 200 dump steps, fewer for many particles (a dump holds up to
+    a few contacts per particle), so a chunk's file stays a few tens of MB at most.
+
+    >>> from vsikit.dem.case import case_from_dict
+    >>> [chunk_steps(c) // c.dump_every for c in (case_from_dict({"particles": {"count": n}})
+    ...                                           for n in (100, 1000, 100_000))]
+    [200, 25, 1]
+    """
+    per_dump = max(1, 4 * case.particles.count)
+    return case.dump_every * max(1, min(200, CHUNK_ROWS // per_dump))
+
+
+def contact_dump_lines(case: Case, step: int | None) -> list[str]:
+    """The wall and pair dumps: into the chunk file of ``step``, or (None) one file a step."""
     wall = " ".join(f"c_wl[{i}]" for i in range(1, LOCAL_COLUMNS + 1))
     pair = " ".join(f"c_pl[{i}]" for i in range(1, LOCAL_COLUMNS + 1))
+    name = "*" if step is None else str(step)
     n = case.dump_every
+    return [f"dump dw all local {n} dumps/wall.{name} {wall}",
+            f"dump dp all local {n} dumps/pair.{name} {pair}"]
+
+
+def chunked_run_lines(case: Case, start_step: int) -> list[str]:
+    """Run from ``start_step`` to the end in chunks, each with its own contact dump files."""
+    size = chunk_steps(case)
+    ends = [*range((start_step // size + 1) * size, case.n_steps, size), case.n_steps]
+    lines = []
+    begin = start_step
+    for end in ends:
+        lines += contact_dump_lines(case, begin)
+        lines += [f"run {end} upto", "undump dw", "undump dp"]
+        begin = end
+    return lines
+
+
+def output_lines(case: Case) -> list[str]:
+    """Integration, local and atom dumps, thermo output and restart files."""
+    lines = contact_dump_lines(case, None) if case.stage == "channel" else []
     return [
         "fix integr all nve/sphere",
         "compute wl all wall/gran/local pos vel id force delta",
         "compute pl all pair/gran/local pos vel id force delta",
-        f"dump dw all local {n} dumps/wall.* {wall}",
-        f"dump dp all local {n} dumps/pair.* {pair}",
+        *lines,
         f"dump da all custom {case.every(case.run.atom_dump_interval_s)} dumps/atoms.* id type "
         "x y z vx vy vz radius mass",
         "thermo_style custom step atoms cpu",
@@ -164,15 +206,15 @@ def channel_release_lines(case: Case) -> list[str]:
 
 
 def input_script(case: Case, meshes: list[Mesh], restart_file: str | None = None) -> str:
-    """The whole input script; ``restart_file`` given: resume from it up to the last step."""
+    """The whole input script; ``restart_file`` (``restart.<step>``) given: resume from it
+    up to the last step."""
     lines = header_lines(case, restart_file) + mesh_lines(case, meshes)
     if case.stage != "channel":
         lines += feed_lines(case)
     lines += output_lines(case)
     if case.stage == "channel":
         lines += channel_release_lines(case)
-    elif restart_file is None:
-        lines.append(f"run {case.n_steps}")
     else:
-        lines.append(f"run {case.n_steps} upto")
+        start = 0 if restart_file is None else int(restart_file.rsplit(".", 1)[1])
+        lines += chunked_run_lines(case, start)
     return "\n".join(lines) + "\n"

@@ -35,6 +35,9 @@ from vsikit.optimize.pareto import PARETO_OBJECTIVES, non_dominated
 from vsikit.optimize.spec import ProductSpec
 from vsikit.optimize.variables import Variable, axis_steps, check_unique, design
 
+#: Errors of a model at one setting that make the setting infeasible instead of fatal.
+MODEL_ERRORS = (VsikitError, ArithmeticError, ValueError, np.linalg.LinAlgError)
+
 
 class Problem:
     """Evaluations of one evaluator against one spec, memoised by setting."""
@@ -57,7 +60,7 @@ class Problem:
         s = self.settings(key)
         try:
             outcome = self.evaluator.evaluate(s)
-        except (VsikitError, ArithmeticError, ValueError, np.linalg.LinAlgError) as exc:
+        except MODEL_ERRORS as exc:
             outcome = Outcome(False, f"model failed: {exc}")
         ev = assess(s, outcome, self.spec)
         self.cache[key] = ev
@@ -141,6 +144,18 @@ def refine(prob: Problem, objective: str, steps: NDArray[np.float64], xtol: NDAr
     return best
 
 
+def miss_text(ev: Evaluation) -> str:
+    """The misses of a converged evaluation with their units, e.g. ``spec: envelope 2 mm
+    min 0.195 pp; rate 1.55 t/h short; vsi motor power 420 kW > 400 kW (+5.0 %)``."""
+    parts = []
+    if ev.check is not None:
+        parts += [f"spec: {k} {v:.3g} pp" for k, v in ev.check.items.items()]
+        if ev.check.rate_shortfall_tph > 1e-9:
+            parts.append(f"rate {ev.check.rate_shortfall_tph:.3g} t/h short")
+    parts += [lim.text() for lim in ev.outcome.limits if not lim.ok]
+    return "; ".join(parts)
+
+
 @dataclass
 class OptimizationResult:
     """What :meth:`Optimizer.run` found.
@@ -183,9 +198,8 @@ class OptimizationResult:
         if not self.best.converged:
             return (f"INFEASIBLE: the model gave no answer at any setting tried; e.g. at {s}: "
                     f"{self.best.outcome.message} ({self.n_evaluations} evaluations)")
-        misses = "; ".join(f"{k} {v:.3g}" for k, v in self.best.violations().items())
         return (f"INFEASIBLE: no setting in the ranges meets the spec and limits; closest "
-                f"at {s} misses by {misses} ({self.n_evaluations} evaluations)")
+                f"at {s} misses: {miss_text(self.best)} ({self.n_evaluations} evaluations)")
 
     def to_dict(self) -> dict[str, Any]:
         """Plain values for ``--json``."""
@@ -277,6 +291,11 @@ class Optimizer:
             for name in OBJECTIVES:
                 if name != self.objective:
                     refine(prob, name, steps, xtol, passes)
+            # the other objectives' searches may have visited a better setting for this
+            # one (e.g. a higher yield at a lower speed): then polish from there
+            seen = min(prob.order, key=lambda e: rank_key(e, self.objective))
+            if rank_key(seen, self.objective) < rank_key(best, self.objective):
+                best = refine(prob, self.objective, steps, xtol, passes)
             front = non_dominated([e for e in prob.order if e.feasible])
             front.sort(key=lambda e: [e.settings[v.name] for v in variables])
         return OptimizationResult(
@@ -292,5 +311,5 @@ def _baseline(evaluator: Evaluator, spec: ProductSpec,
     s = {v.name: cur[v.name] for v in variables if v.name in cur}
     try:
         return assess(s, evaluator.evaluate(s), spec)
-    except (VsikitError, ArithmeticError, ValueError):
+    except MODEL_ERRORS:
         return None

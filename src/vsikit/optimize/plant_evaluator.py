@@ -5,7 +5,8 @@ Settings are the plant's ``unit.param`` keys (e.g. ``vsi.tip_speed_m_s``,
 setting, or a value a unit refuses (out of its range), gives an infeasible outcome
 instead of an error, so the optimiser's search goes on. Machine limits are the units'
 capacities: any load above its capacity (conveyor, screen, motor, rotor throughput)
-is a violated :class:`~vsikit.optimize.constraints.Limit`.
+is a violated :class:`~vsikit.optimize.constraints.Limit` (every unit with a capacity is
+reported as a limit, with its load ratio).
 """
 
 from __future__ import annotations
@@ -120,7 +121,11 @@ class PlantEvaluator:
                 output += s.tph
                 filler += s.tph * s.psd.percent_below(FILLER_SIZE_MM) / 100.0
         power = float(sum(u.power_kw for u in res.units.values()))
-        limits = tuple(capacity_limit(n, r) for n, r in sorted(res.capacity_violations.items()))
+        # every unit with a capacity is a limit (held or not), so reports show the margins
+        loads = {n: u.load_ratio for n, u in res.units.items()
+                 if u.load_ratio is not None and math.isfinite(u.load_ratio)}
+        loads.update(res.capacity_violations)
+        limits = tuple(capacity_limit(n, r) for n, r in sorted(loads.items()))
         extra: dict[str, float] = {"iterations": float(res.iterations)}
         for uname, u in self.flowsheet.units.items():
             if getattr(u, "type_name", "") == "vsi":

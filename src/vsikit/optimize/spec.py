@@ -29,6 +29,7 @@ Specifications are read from TOML (:func:`load_spec`)::
 
 from __future__ import annotations
 
+import difflib
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -199,6 +200,31 @@ def _number(table: dict[str, Any], key: str, file: str, row: int | None = None,
     return float(value)
 
 
+_KEYS = {"spec": ("name", "product", "min_rate_tph", "max_filler_pct", "max_top_size_mm"),
+         "envelope": ("sieve_mm", "min_pct", "max_pct"),
+         "target": ("sieves_mm", "passing_pct", "tolerance_pct")}
+
+
+def check_keys(table: Any, allowed: tuple[str, ...], section: str, file: str,
+               row: int | None = None) -> None:
+    """Refuse a key a table does not know (a typo must not drop a requirement silently).
+
+    >>> try:
+    ...     check_keys({"max_filer_pct": 3}, _KEYS["spec"], "spec", "s.toml")
+    ... except InputError as exc:
+    ...     print(exc.field, "|", exc.message.split(";")[0])
+    max_filer_pct | unknown key in [spec] (did you mean 'max_filler_pct'?)
+    """
+    if not isinstance(table, dict):
+        raise InputError(f"[{section}] must be a table", file=file, row=row, field=section)
+    for key in table:
+        if key not in allowed:
+            close = difflib.get_close_matches(key, allowed, n=1)
+            hint = f" (did you mean '{close[0]}'?)" if close else ""
+            raise InputError(f"unknown key in [{section}]{hint}; known keys: "
+                             + ", ".join(allowed), file=file, row=row, field=key)
+
+
 def spec_from_dict(data: dict[str, Any], file: str = "<spec>") -> ProductSpec:
     """Build a :class:`ProductSpec` from parsed TOML (``[spec]``, ``[[envelope]]``, ``[target]``).
 
@@ -213,8 +239,12 @@ def spec_from_dict(data: dict[str, Any], file: str = "<spec>") -> ProductSpec:
     if unknown:
         raise InputError(f"unknown table(s) {unknown}; expected [spec], [[envelope]], [target]",
                          file=file, field=unknown[0])
+    check_keys(head, _KEYS["spec"], "spec", file)
+    if "target" in data:
+        check_keys(data["target"], _KEYS["target"], "target", file)
     envelope = []
     for i, row in enumerate(data.get("envelope", []), start=1):
+        check_keys(row, _KEYS["envelope"], "envelope", file, row=i)
         if "sieve_mm" not in row:
             raise InputError("each [[envelope]] row needs sieve_mm", file=file, row=i,
                              field="sieve_mm")

@@ -37,6 +37,7 @@ from typing import Any
 
 from vsikit.breakage.params import DEFAULT_BETA, RockParameters
 from vsikit.errors import InputError
+from vsikit.optimize.spec import check_keys
 from vsikit.psd.distribution import PSD
 from vsikit.psd.io import read_psd
 from vsikit.vsi.crusher import VSICrusher
@@ -112,6 +113,17 @@ def _rock(table: dict[str, Any], base: Path, file: str, seed: int) -> RockParame
         raise InputError("beta must be four numbers", file=file, field="beta") from None
 
 
+#: The keys each table of a case file knows (anything else is refused as a typo).
+CASE_KEYS = {
+    "case": ("name",),
+    "vsi": ("rotor_radius_m", "tip_speed_m_s", "tip_speed_min_m_s", "tip_speed_max_m_s",
+            "max_motor_power_kw", "feed", "feed_rate_tph", "max_feed_rate_tph", "impacts",
+            "drive_efficiency", "no_load_power_kw", "friction", "bed_angle_deg"),
+    "rock": ("name", "f_mat", "e0_min", "alpha", "beta", "site"),
+    "product": ("screen_mm",),
+}
+
+
 def vsi_case_from_dict(data: dict[str, Any], file: str = "<case>", base: Path | None = None,
                        seed: int = 0) -> VSICase:
     """Build a :class:`VSICase` from parsed TOML (relative paths resolve against ``base``)."""
@@ -119,6 +131,13 @@ def vsi_case_from_dict(data: dict[str, Any], file: str = "<case>", base: Path | 
     v = data.get("vsi")
     if not isinstance(v, dict):
         raise InputError("a VSI case needs a [vsi] table", file=file, field="vsi")
+    unknown = sorted(set(data) - set(CASE_KEYS))
+    if unknown:
+        raise InputError(f"unknown table(s) {unknown}; a VSI case has [case], [vsi], [rock] "
+                         "and [product]", file=file, field=unknown[0])
+    for section, keys in CASE_KEYS.items():
+        if section in data:
+            check_keys(data[section], keys, section, file)
     rock = _rock(data.get("rock", {}), base, file, seed)
     feed_path = _get(v, "feed", file, "vsi", default="", required=True)
     rate = _get(v, "feed_rate_tph", file, "vsi", required=True)

@@ -29,7 +29,7 @@ import networkx as nx
 
 from vsikit.errors import InputError
 from vsikit.plant.units import UNIT_TYPES, Unit
-from vsikit.plant.units.base import check_range
+from vsikit.plant.units.base import check_range, unknown_parameter_message
 from vsikit.psd.grid import SizeGrid
 
 if TYPE_CHECKING:
@@ -83,8 +83,8 @@ class SolverOptions:
     max_iterations:
         Iteration limit.
     tolerance:
-        Largest change of a tear stream's mass flow between iterations, relative to the
-        plant's fresh feed, for convergence.
+        Largest change of a tear stream's mass flow (solids, each class and the water)
+        between iterations, relative to the plant's fresh feed, for convergence.
     psd_tolerance:
         Largest change of a tear stream's class fractions (absolute) for convergence.
     q_min, q_max:
@@ -125,8 +125,7 @@ def make_unit(type_name: str, name: str, params: Mapping[str, Any],
     known = set(cls.parameter_names())
     for key in params:
         if key not in known:
-            raise InputError(f"unknown parameter of a {cls.type_name} unit (known: "
-                             + ", ".join(sorted(known)) + ")", file=file, field=f"{name}.{key}")
+            raise InputError(unknown_parameter_message(cls), file=file, field=f"{name}.{key}")
     try:
         fields = {f.name: f for f in dataclasses.fields(cls)}
         missing = [k for k, f in fields.items() if k != "name" and k not in params
@@ -231,6 +230,17 @@ class Flowsheet:
                                      file=file, field=f"{name}.{p}")
         if not any(not u.input_ports for u in self.units.values()):
             raise InputError("a plant needs at least one feed unit", file=file, field="units")
+        for name, u in self.units.items():
+            feed_psd = getattr(u, "feed_psd", None)
+            if feed_psd is None:
+                continue
+            try:  # a measured feed curve is checked on the plant's grid now, not mid-solve
+                feed_psd(self.grid)
+            except InputError as exc:
+                from_csv = bool(getattr(u, "source_file", ""))
+                raise InputError(exc.message, file=exc.file if from_csv else file,
+                                 row=exc.row if from_csv else None,
+                                 field=located(exc, name, None).field) from None
 
     # ------------------------------------------------------------------ queries
     def inlets(self, unit: str) -> list[Connection]:

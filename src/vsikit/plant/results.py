@@ -126,6 +126,9 @@ class PlantResult:
     residuals: list[float]
     solve_time_s: float
     growing_stream: str | None = None
+    #: Tear (recycle) stream -> % of the new feed to its own circuit (the streams that
+    #: enter the loop's units from outside the loop), the usual closed-circuit figure.
+    circuit_loads: dict[str, float] = field(default_factory=dict)
 
     @property
     def total_power_kw(self) -> float:
@@ -139,11 +142,21 @@ class PlantResult:
             else float("nan")
 
     def stream_table(self) -> pd.DataFrame:
-        """t/h, P80, % < 4 mm and % < 0.063 mm per stream."""
-        rows = [{"stream": s.name, "from": s.src, "to": s.dst, "t/h": s.tph,
-                 "P80 (mm)": s.p80_mm, "< 4 mm (%)": s.percent_below(SAND_SIZE_MM),
-                 "< 0.063 mm (%)": s.percent_below(FILLER_SIZE_MM)}
-                for s in self.streams.values()]
+        """t/h, P80, % < 4 mm and % < 0.063 mm per stream (and moisture where there is water).
+
+        The ``moisture (%)`` column (water as % of the wet mass) appears when any stream
+        carries water.
+        """
+        wet = any(s.water_tph > 0 for s in self.streams.values())
+        rows = []
+        for s in self.streams.values():
+            row: dict[str, Any] = {"stream": s.name, "from": s.src, "to": s.dst, "t/h": s.tph,
+                                   "P80 (mm)": s.p80_mm,
+                                   "< 4 mm (%)": s.percent_below(SAND_SIZE_MM),
+                                   "< 0.063 mm (%)": s.percent_below(FILLER_SIZE_MM)}
+            if wet:
+                row["moisture (%)"] = s.stream.moisture_pct
+            rows.append(row)
         return pd.DataFrame(rows)
 
     def unit_table(self) -> pd.DataFrame:
@@ -177,6 +190,7 @@ class PlantResult:
                 "specific_energy_kWh_t": self.specific_energy_kwh_t,
                 "tear_streams": self.tear_streams, "growing_stream": self.growing_stream,
                 "circulating_loads": self.circulating_loads,
+                "circuit_loads": self.circuit_loads,
                 "streams": {k: s.to_dict() for k, s in self.streams.items()},
                 "units": {k: u.to_dict() for k, u in self.units.items()},
                 "products": {k: {"stream": s.name, "tph": s.tph, "P80_mm": s.p80_mm,
@@ -198,7 +212,9 @@ class PlantResult:
                  self.unit_table().to_string(index=False, float_format="%.3g"), "",
                  self.product_table().to_string(index=False, float_format="%.3f")]
         if self.circulating_loads:
-            parts += ["", "circulating loads (% of fresh feed): " + ", ".join(
-                f"{k} {v:.1f} %" for k, v in self.circulating_loads.items())]
+            parts += ["", "circulating loads (% of the plant's fresh feed / of the circuit's "
+                      "new feed): " + ", ".join(
+                          f"{k} {v:.1f} % / {self.circuit_loads.get(k, math.nan):.1f} %"
+                          for k, v in self.circulating_loads.items())]
         parts += [f"warning: {w}" for w in self.warnings]
         return "\n".join(parts)

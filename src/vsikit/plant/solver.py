@@ -127,9 +127,11 @@ def solve(fs: Flowsheet, *, method: str | None = None) -> PlantResult:
         gx = _as_array([ps.streams[c] for c in tears])
         diff = gx - x
         flow_err = float(np.max(np.abs(diff[:, :n].sum(axis=1)))) / scale
+        water_err = float(np.max(np.abs(diff[:, n]))) / scale  # moisture closes too
         psd_err = _psd_change(x[:, :n], gx[:, :n], scale)
-        residuals.append(max(flow_err, psd_err))
+        residuals.append(max(flow_err, psd_err, water_err))
         if flow_err <= opts.tolerance and psd_err <= opts.psd_tolerance and \
+                water_err <= opts.tolerance and \
                 float(np.max(np.abs(diff[:, :n]))) / scale <= opts.tolerance:
             converged = True
             message = f"converged: tear streams changed by {flow_err:.1e} of the fresh feed"
@@ -209,6 +211,13 @@ def _unreachable(rs: RecycleStructure, tear: Connection, load: float, fresh: flo
             f"{why}; loop {route}")
 
 
+def _circuit_load(fs: Flowsheet, rs: RecycleStructure, ps: _Pass, tear: Connection) -> float:
+    """Recycle as % of the new feed to its circuit (streams entering the loop from outside)."""
+    loop = set(rs.loop_of(tear)) or {tear.src, tear.dst}
+    new_feed = sum(s.tph for c, s in ps.streams.items() if c.dst in loop and c.src not in loop)
+    return 100.0 * ps.streams[tear].tph / new_feed if new_feed > 0 else float("nan")
+
+
 def _result(fs: Flowsheet, rs: RecycleStructure, ps: _Pass, converged: bool, message: str,
             it: int, meth: str, fresh: float, residuals: list[float], elapsed: float,
             growing: Connection | None) -> PlantResult:
@@ -254,6 +263,7 @@ def _result(fs: Flowsheet, rs: RecycleStructure, ps: _Pass, converged: bool, mes
     balance = abs(fresh - out_tph) / fresh if fresh > 0 else 0.0
     circ = {c.stream_name: 100.0 * ps.streams[c].tph / fresh if fresh > 0 else float("nan")
             for c in rs.tears}
+    circuit = {c.stream_name: _circuit_load(fs, rs, ps, c) for c in rs.tears}
     for name, load in circ.items():
         if converged and load > 1000.0:
             warnings.append(f"circulating load in '{name}' is {load:.0f} % of the fresh feed")
@@ -261,6 +271,6 @@ def _result(fs: Flowsheet, rs: RecycleStructure, ps: _Pass, converged: bool, mes
         plant=fs.name, converged=converged, message=message, iterations=it, method=meth,
         mass_balance_error=balance, fresh_feed_tph=fresh, streams=streams, units=units,
         products=products, tear_streams=[c.stream_name for c in rs.tears],
-        circulating_loads=circ, product_checks=checks, warnings=warnings,
+        circulating_loads=circ, circuit_loads=circuit, product_checks=checks, warnings=warnings,
         capacity_violations=violations, residuals=residuals, solve_time_s=elapsed,
         growing_stream=growing.stream_name if growing else None)

@@ -47,19 +47,41 @@ def _positions(fs: Flowsheet) -> dict[str, tuple[float, float]]:
 def flowsheet_figure(fs: Flowsheet, res: PlantResult, title: str = "") -> Figure:
     """The flowsheet as a diagram: units as boxes, streams as arrows labelled in t/h.
 
-    Recycle (tear) streams are drawn dashed and curved.
+    Recycle (tear) streams are drawn dashed and curved. Arrows start and end on the
+    edges of the unit boxes, so every arrowhead shows, and each label sits on the
+    visible part of its arrow.
     """
     pos = _positions(fs)
     width = max(x for x, _ in pos.values()) + 1
     height = max(abs(y) for _, y in pos.values()) * 2 + 1
     fig, ax = plt.subplots(figsize=(max(7.0, 1.9 * width), max(3.5, 1.8 * height + 1.5)))
+    ax.set_xlim(-0.7, width - 0.3)
+    ys = [y for _, y in pos.values()]
+    ax.set_ylim(min(ys) - 0.9, max(ys) + 0.9)
+    ax.axis("off")
+    boxes = {}
+    for name, (x, y) in pos.items():
+        u = fs.units[name]
+        power = res.units[name].power_kw
+        label = f"{name}\n({u.type_name}" + (f", {power:.0f} kW)" if power > 0 else ")")
+        boxes[name] = ax.text(x, y, label, ha="center", va="center", fontsize=7.5, zorder=4,
+                              bbox={"boxstyle": "round,pad=0.35",
+                                    "fc": _COLOURS.get(u.type_name, "#ffffff"),
+                                    "ec": "#555555"})
+    half = _half_sizes(fig, ax, boxes)
     tears = {c.stream_name for c in fs.recycle.tears}
     for c in fs.connections:
-        (x0, y0), (x1, y1) = pos[c.src], pos[c.dst]
         recycle = c.stream_name in tears
+        (x0, y0), (x1, y1) = pos[c.src], pos[c.dst]
         rad = 0.45 if recycle else (0.0 if y0 == y1 or x1 > x0 else 0.2)
+        shrink = 28.0  # points: a recycle's arc leaves its box near the top, clear of it
+        if not recycle:
+            (x0, y0), (x1, y1) = _edge_point((x0, y0), (x1, y1), half[c.src]), \
+                _edge_point((x1, y1), (x0, y0), half[c.dst])
+            shrink = 2.0
         arrow = FancyArrowPatch((x0, y0), (x1, y1), arrowstyle="-|>", mutation_scale=14,
-                                connectionstyle=f"arc3,rad={rad}", shrinkA=28, shrinkB=28,
+                                connectionstyle=f"arc3,rad={rad}", shrinkA=shrink,
+                                shrinkB=shrink,
                                 linestyle="--" if recycle else "-",
                                 color="#b03030" if recycle else "#333333", lw=1.3, zorder=2)
         ax.add_patch(arrow)
@@ -73,21 +95,36 @@ def flowsheet_figure(fs: Flowsheet, res: PlantResult, title: str = "") -> Figure
         ax.text(mx, my, f"{port}{tph:.1f} t/h", fontsize=7, ha="center", va="center",
                 color="#b03030" if recycle else "black", zorder=5,
                 bbox={"boxstyle": "round,pad=0.15", "fc": "white", "ec": "none", "alpha": 0.85})
-    for name, (x, y) in pos.items():
-        u = fs.units[name]
-        power = res.units[name].power_kw
-        label = f"{name}\n({u.type_name}" + (f", {power:.0f} kW)" if power > 0 else ")")
-        ax.text(x, y, label, ha="center", va="center", fontsize=7.5, zorder=4,
-                bbox={"boxstyle": "round,pad=0.35", "fc": _COLOURS.get(u.type_name, "#ffffff"),
-                      "ec": "#555555"})
-    ax.set_xlim(-0.7, width - 0.3)
-    ys = [y for _, y in pos.values()]
-    ax.set_ylim(min(ys) - 0.9, max(ys) + 0.9)
-    ax.axis("off")
     status = "converged" if res.converged else "NOT converged"
     ax.set_title(title or f"{fs.name}: {status}, {res.fresh_feed_tph:.0f} t/h fresh feed "
                  "(dashed: recycle)", fontsize=10)
     return fig
+
+
+def _half_sizes(fig: Figure, ax: plt.Axes, boxes: dict[str, plt.Text]
+                ) -> dict[str, tuple[float, float]]:
+    """Half width and height (data units) of each unit's box, padding included."""
+    renderer = fig.canvas.get_renderer()  # type: ignore[attr-defined]
+    inv = ax.transData.inverted()
+    out = {}
+    for name, text in boxes.items():
+        bb = text.get_window_extent(renderer)
+        pad_px = 0.35 * float(text.get_fontsize()) * fig.dpi / 72.0 + 2.0
+        (xa, ya), (xb, yb) = inv.transform([(bb.x0 - pad_px, bb.y0 - pad_px),
+                                            (bb.x1 + pad_px, bb.y1 + pad_px)])
+        out[name] = (abs(xb - xa) / 2.0, abs(yb - ya) / 2.0)
+    return out
+
+
+def _edge_point(a: tuple[float, float], b: tuple[float, float], half: tuple[float, float]
+                ) -> tuple[float, float]:
+    """Where the segment from box centre ``a`` towards ``b`` leaves the box around ``a``."""
+    dx, dy = b[0] - a[0], b[1] - a[1]
+    if dx == 0 and dy == 0:
+        return a
+    t = min(half[0] / abs(dx) if dx else math.inf, half[1] / abs(dy) if dy else math.inf)
+    t = min(t, 0.45)  # boxes wider than half the gap: stop short of the middle
+    return a[0] + t * dx, a[1] + t * dy
 
 
 def product_psd_figure(res: PlantResult, title: str = "Products") -> Figure:
@@ -108,8 +145,10 @@ def add_plant_result_section(rep: Report, fs: Flowsheet, res: PlantResult, key: 
                   f"(relative); total power {res.total_power_kw:.0f} kW, "
                   f"{res.specific_energy_kwh_t:.2f} kWh per tonne of fresh feed.")
     if res.circulating_loads:
-        sec.paragraph("Circulating loads (recycle stream as % of the fresh feed): " + ", ".join(
-            f"{k}: {v:.1f} %" for k, v in res.circulating_loads.items()) + ".")
+        sec.paragraph("Circulating loads (recycle stream as % of the plant's fresh feed, "
+                      "and of the new feed to its own circuit): " + ", ".join(
+                          f"{k}: {v:.1f} % / {res.circuit_loads.get(k, math.nan):.1f} %"
+                          for k, v in res.circulating_loads.items()) + ".")
     for w in res.warnings:
         sec.note(f"Warning: {w}")
     sec.figure(flowsheet_figure(fs, res), f"{key}_flowsheet")

@@ -70,7 +70,13 @@ class Unit:
         if not self.name or any(c in self.name for c in ".: >"):
             raise InputError("unit names must be non-empty, without '.', ':', '>' or spaces",
                              field="name")
-        self.validate()
+        try:
+            self.validate()
+        except InputError:
+            raise
+        except (TypeError, ValueError) as exc:  # a value of the wrong kind (text for a number)
+            raise InputError(f"bad parameter value of {self.type_name} unit '{self.name}': "
+                             f"{exc}") from None
 
     # ------------------------------------------------------------------ interface
     def output_ports(self) -> tuple[str, ...]:
@@ -98,9 +104,7 @@ class Unit:
         """A copy with one parameter changed; unknown keys raise :class:`InputError`."""
         target = self.aliases.get(key, key)
         if target not in self.parameter_names():
-            known = ", ".join(self.parameter_names())
-            raise InputError(f"unknown parameter of a {self.type_name} unit (known: {known})",
-                             field=f"{self.name}.{key}")
+            raise InputError(unknown_parameter_message(type(self)), field=f"{self.name}.{key}")
         return dataclasses.replace(self, **{target: coerce_like(getattr(self, target), value)})
 
     def inlet_total(self, inputs: Mapping[str, Stream], grid: SizeGrid) -> Stream:
@@ -114,6 +118,37 @@ class Unit:
         for s in streams[1:]:
             out = out + s
         return out
+
+
+def unknown_parameter_message(cls: type[Unit]) -> str:
+    """The message for a parameter a unit type does not have, listing those it has."""
+    known = sorted(cls.parameter_names())
+    if not known:
+        return f"unknown parameter: a {cls.type_name} unit has no parameters"
+    return f"unknown parameter of a {cls.type_name} unit (known: " + ", ".join(known) + ")"
+
+
+def float_tuple(values: Any, field_name: str) -> tuple[float, ...]:
+    """``values`` (one number or a list of numbers) as a tuple of floats.
+
+    Anything else is an :class:`InputError` naming ``field_name``.
+
+    >>> float_tuple(4, "apertures_mm"), float_tuple([8, 4.0], "apertures_mm")
+    ((4.0,), (8.0, 4.0))
+    >>> float_tuple(["a"], "apertures_mm")
+    Traceback (most recent call last):
+    ...
+    vsikit.errors.InputError: field 'apertures_mm': must be a number or a list of numbers, got ['a']
+    """
+    items = values if isinstance(values, list | tuple) else (values,)
+    try:
+        out = tuple(float(v) for v in items if not isinstance(v, bool | str))
+    except (TypeError, ValueError):
+        out = ()
+    if len(out) != len(items):
+        raise InputError(f"must be a number or a list of numbers, got {values!r}",
+                         field=field_name)
+    return out
 
 
 def coerce_like(current: Any, value: Any) -> Any:

@@ -35,7 +35,7 @@ from numpy.typing import NDArray
 
 from vsikit.errors import InputError
 from vsikit.plant.stream import Stream
-from vsikit.plant.units.base import Unit, UnitOutput, check_range
+from vsikit.plant.units.base import Unit, UnitOutput, check_range, float_tuple
 from vsikit.psd.grid import SizeGrid
 from vsikit.psd.resample import fraction_below
 
@@ -143,9 +143,9 @@ class Screen(Unit):
     aliases: ClassVar[dict[str, str]] = {"d50": "d50_mm"}
 
     def validate(self) -> None:
-        ap = tuple(float(a) for a in self.apertures_mm)
+        ap = float_tuple(self.apertures_mm, "apertures_mm")
         object.__setattr__(self, "apertures_mm", ap)
-        object.__setattr__(self, "d50_mm", tuple(float(d) for d in self.d50_mm))
+        object.__setattr__(self, "d50_mm", float_tuple(self.d50_mm, "d50_mm"))
         if not ap:
             raise InputError("a screen needs at least one deck aperture", field="apertures_mm")
         for a in ap:

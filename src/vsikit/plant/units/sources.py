@@ -13,7 +13,7 @@ from numpy.typing import NDArray
 
 from vsikit.errors import InputError
 from vsikit.plant.stream import Stream, water_for
-from vsikit.plant.units.base import Unit, UnitOutput, check_range
+from vsikit.plant.units.base import Unit, UnitOutput, check_range, float_tuple
 from vsikit.psd.distribution import PSD
 from vsikit.psd.fitting import GatesGaudinSchuhmann, RosinRammler
 from vsikit.psd.grid import SizeGrid
@@ -66,6 +66,8 @@ class FeedSource(Unit):
 
     def validate(self) -> None:
         check_range(self.rate_tph, "rate_tph", 0.0)
+        object.__setattr__(self, "sieves_mm", float_tuple(self.sieves_mm, "sieves_mm"))
+        object.__setattr__(self, "passing_pct", float_tuple(self.passing_pct, "passing_pct"))
         check_range(self.moisture_pct, "moisture_pct", 0.0, 100.0, hi_open=True)
         given = [bool(self.sieves_mm or self.passing_pct), self.x63_mm is not None or
                  self.rr_n is not None, self.top_size_mm is not None or self.ggs_m is not None]
@@ -106,7 +108,7 @@ def _feed_fractions(feed: FeedSource, grid: SizeGrid) -> NDArray[np.float64]:
         warnings.simplefilter("ignore")
         if feed.sieves_mm:
             psd = PSD.from_passing(feed.sieves_mm, feed.passing_pct, grid,
-                                   source=feed.source_file or feed.name)
+                                   source=feed.source_file or None)
         elif feed.x63_mm is not None and feed.rr_n is not None:
             psd = RosinRammler(feed.x63_mm, feed.rr_n).to_psd(grid)
         else:

@@ -10,7 +10,7 @@ import numpy as np
 
 from vsikit.errors import InputError
 from vsikit.plant.stream import Stream
-from vsikit.plant.units.base import Unit, UnitOutput, check_range
+from vsikit.plant.units.base import Unit, UnitOutput, check_range, float_tuple
 from vsikit.psd.grid import SizeGrid
 
 #: Standard gravity (m/s^2).
@@ -115,7 +115,7 @@ class Splitter(Unit):
     type_name: ClassVar[str] = "splitter"
 
     def validate(self) -> None:
-        f = tuple(float(v) for v in self.fractions)
+        f = float_tuple(self.fractions, "fractions")
         object.__setattr__(self, "fractions", f)
         if len(f) < 2:
             raise InputError("a splitter needs at least two fractions", field="fractions")

@@ -17,7 +17,7 @@ from vsikit.breakage.appearance import DEFAULT_BETA
 from vsikit.breakage.params import RockParameters
 from vsikit.errors import InputError
 from vsikit.plant.stream import Stream
-from vsikit.plant.units.base import Unit, UnitOutput, check_range
+from vsikit.plant.units.base import Unit, UnitOutput, check_range, float_tuple
 from vsikit.psd.grid import SizeGrid
 from vsikit.vsi.crusher import DEFAULT_DRIVE_EFFICIENCY, DEFAULT_NO_LOAD_POWER_KW, VSICrusher
 from vsikit.vsi.energy import AnalyticEnergy, EnergySource, FixedEnergy
@@ -82,6 +82,8 @@ class VSIUnit(Unit):
     def validate(self) -> None:
         check_range(self.rotor_radius_m, "rotor_radius_m", 0.0, 5.0, lo_open=True)
         check_range(self.tip_speed_m_s, "tip_speed_m_s", 0.0, 150.0)
+        for key in ("f_mat", "e0_min", "alpha"):  # numbers; RockParameters checks ranges
+            check_range(getattr(self, key), key)
         check_range(self.friction, "friction", 0.0, 2.0)
         check_range(self.bed_angle_deg, "bed_angle_deg", -89.0, 89.0)
         if self.impact_energy_j_kg is not None:
@@ -89,9 +91,14 @@ class VSIUnit(Unit):
         for key in ("max_motor_power_kw", "max_feed_rate_tph"):
             if getattr(self, key) is not None:
                 check_range(getattr(self, key), key, 0.0, lo_open=True)
-        if len(tuple(self.beta)) != 4:
+        beta = float_tuple(self.beta, "beta")
+        if len(beta) != 4:
             raise InputError("beta needs four coefficients beta1..beta4", field="beta")
-        object.__setattr__(self, "beta", tuple(float(b) for b in self.beta))
+        object.__setattr__(self, "beta", beta)
+        if isinstance(self.impacts, bool) or not isinstance(self.impacts, int | float) or \
+                self.impacts != int(self.impacts) or self.impacts < 1:
+            raise InputError(f"must be a whole number >= 1, got {self.impacts!r}",
+                             field="impacts")
         rock = RockParameters(self.f_mat, self.e0_min, self.alpha, self.beta,
                               name=self.material)
         source: EnergySource
