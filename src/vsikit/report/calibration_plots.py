@@ -13,6 +13,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from vsikit.calibration.validation import Validation
+from vsikit.report.plots import style_cumulative_axes
 
 _MARKERS = {"P20": "v", "P50": "o", "P80": "^"}
 
@@ -72,12 +73,7 @@ def validation_psd_figure(val: Validation, title: str) -> Figure:
                     label=f"{cut.label} measured ({row.role})")
         ax.semilogx(g.sieves, val.predictions[cut.label].passing_pct, "--", color=c,
                     label=f"{cut.label} predicted")
-    ax.set_xlabel("sieve size (mm)")
-    ax.set_ylabel("cumulative passing (%)")
-    ax.set_ylim(0, 100)
-    ax.grid(True, which="both", alpha=0.3)
-    ax.set_title(title)
-    ax.legend(fontsize=7)
+    style_cumulative_axes(ax, title, legend_size=7)
     return fig
 
 
@@ -98,12 +94,7 @@ def extrapolation_figure(val: Validation, title: str) -> Figure:
         ax.semilogx(pred.grid.sieves, pred.passing_pct, ":", lw=2,
                     label=f"{v:g} m/s EXTRAPOLATED")
         pts[v] = ({f"P{x}": pred.pxx_mm(x) for x in (20, 50, 80)}, True)
-    ax.set_xlabel("sieve size (mm)")
-    ax.set_ylabel("cumulative passing (%)")
-    ax.set_ylim(0, 100)
-    ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=7)
-    ax.set_title(title)
+    style_cumulative_axes(ax, title, legend_size=7)
     speeds = sorted(pts)
     bx.axvspan(lo, hi, color="0.9", label=f"training range {lo:g} - {hi:g} m/s")
     for k, mk in _MARKERS.items():

@@ -20,6 +20,7 @@ from vsikit.materials import MaterialDatabase, PredictionBand, rock_type_band
 from vsikit.psd import PSD
 from vsikit.psd.io import read_psd_csv
 from vsikit.report.html import Report
+from vsikit.report.plots import style_cumulative_axes
 from vsikit.vsi import VSICrusher
 
 DEMO_SPEEDS_M_S = (50.0, 70.0, 85.0)
@@ -52,12 +53,8 @@ def band_figure(band: PredictionBand, title: str = "") -> Figure:
                 label=f"central ({band.central_method})")
     ax.semilogx(s, band.feed.passing_pct, color="black", lw=1.5, label="feed")
     ax.set_xscale("log")
-    ax.set_xlabel("sieve size (mm)")
-    ax.set_ylabel("cumulative passing (%)")
-    ax.set_ylim(0, 100)
-    ax.grid(True, which="both", alpha=0.3)
-    ax.set_title(title or f"{len(band.members)} rocks at {band.tip_speed_m_s:g} m/s")
-    ax.legend(fontsize=8, loc="upper left")
+    style_cumulative_axes(ax, title or f"{len(band.members)} rocks at {band.tip_speed_m_s:g} m/s",
+                          legend_loc="upper left")
     return fig
 
 

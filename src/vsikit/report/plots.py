@@ -11,6 +11,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
 from vsikit.psd.distribution import PSD
@@ -23,13 +24,19 @@ def cumulative_psd_figure(psds: Mapping[str, PSD], title: str = "Cumulative PSD"
     for label, psd in psds.items():
         style = (styles or {}).get(label, "-")
         ax.semilogx(psd.grid.sieves, psd.passing_pct, style, marker=".", label=label)
+    style_cumulative_axes(ax, title)
+    return fig
+
+
+def style_cumulative_axes(ax: Axes, title: str, legend_size: int = 8,
+                          legend_loc: Any = "best") -> None:
+    """Labels, 0 - 100 % range, log grid, title and legend of a cumulative-passing plot."""
     ax.set_xlabel("sieve size (mm)")
     ax.set_ylabel("cumulative passing (%)")
     ax.set_ylim(0, 100)
     ax.grid(True, which="both", alpha=0.3)
     ax.set_title(title)
-    ax.legend(fontsize=8)
-    return fig
+    ax.legend(fontsize=legend_size, loc=legend_loc)
 
 
 def frequency_psd_figure(psds: Mapping[str, PSD], title: str = "Frequency PSD") -> Figure:
