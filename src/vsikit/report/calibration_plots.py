@@ -13,7 +13,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from vsikit.calibration.validation import Validation
-from vsikit.report.plots import style_cumulative_axes
+from vsikit.report.plots import save_figures, style_cumulative_axes
 
 _MARKERS = {"P20": "v", "P50": "o", "P80": "^"}
 
@@ -126,10 +126,4 @@ def save_calibration_plots(validations: Mapping[str, Validation], out_dir: str |
         slug = "".join(ch if ch.isalnum() else "_" for ch in name).strip("_").lower() or "site"
         figs[f"{slug}_psd"] = validation_psd_figure(val, f"{name}: measured and predicted")
         figs[f"{slug}_extrapolation"] = extrapolation_figure(val, f"{name}: extrapolation")
-    paths = []
-    for fname, fig in figs.items():
-        p = out / f"{fname}.png"
-        fig.savefig(p, dpi=110, bbox_inches="tight")
-        plt.close(fig)
-        paths.append(p)
-    return paths
+    return save_figures(figs, out)

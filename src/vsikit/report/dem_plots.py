@@ -17,6 +17,7 @@ from matplotlib.figure import Figure
 from vsikit.dem import analyses
 from vsikit.dem.energy_table import EnergyTable
 from vsikit.dem.geometry import outline_rz
+from vsikit.report.plots import save_figures
 
 _KIND_STYLE = {"particle-rotor": ("tab:blue", "rotor"), "particle-bed": ("tab:red", "bed/wall"),
                "particle-wall": ("tab:gray", "feed tube"),
@@ -103,10 +104,4 @@ def write_run_plots(data: analyses.RunData, out_dir: str | Path) -> list[Path]:
                 {label: analyses.first_collision_cdf(data.events, r)}, r),
             "energy_spectrum": energy_spectrum_figure(
                 {label: analyses.energy_spectrum(data.events, r)})}
-    paths = []
-    for name, fig in figs.items():
-        p = out / f"{name}.png"
-        fig.savefig(p, dpi=110, bbox_inches="tight")
-        plt.close(fig)
-        paths.append(p)
-    return paths
+    return save_figures(figs, out)

@@ -20,7 +20,7 @@ from vsikit.materials import MaterialDatabase, PredictionBand, rock_type_band
 from vsikit.psd import PSD
 from vsikit.psd.io import read_psd_csv
 from vsikit.report.html import Report
-from vsikit.report.plots import style_cumulative_axes
+from vsikit.report.plots import save_figure, style_cumulative_axes
 from vsikit.vsi import VSICrusher
 
 DEMO_SPEEDS_M_S = (50.0, 70.0, 85.0)
@@ -60,12 +60,7 @@ def band_figure(band: PredictionBand, title: str = "") -> Figure:
 
 def save_band_plot(band: PredictionBand, path: str | Path, title: str = "") -> Path:
     """Save :func:`band_figure` as PNG; return the path."""
-    p = Path(path)
-    p.parent.mkdir(parents=True, exist_ok=True)
-    fig = band_figure(band, title)
-    fig.savefig(p, dpi=110, bbox_inches="tight")
-    plt.close(fig)
-    return p
+    return save_figure(band_figure(band, title), path)
 
 
 def scaled_feed(feed: PSD, top_size_mm: float, feed_top_mm: float = EXAMPLE_FEED_TOP_MM) -> PSD:

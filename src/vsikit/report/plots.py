@@ -73,11 +73,20 @@ def lines_figure(x: Sequence[float], series: Mapping[str, Any], xlabel: str,
     return fig
 
 
-def save_psd_plot(psds: Mapping[str, PSD], path: str | Path) -> Path:
-    """Save a cumulative PSD plot (log size) as PNG."""
+def save_figure(fig: Figure, path: str | Path) -> Path:
+    """Save ``fig`` as PNG at ``path`` (folders created) and close it; return the path."""
     p = Path(path)
     p.parent.mkdir(parents=True, exist_ok=True)
-    fig = cumulative_psd_figure(psds)
     fig.savefig(p, dpi=110, bbox_inches="tight")
     plt.close(fig)
     return p
+
+
+def save_figures(figs: Mapping[str, Figure], out_dir: str | Path) -> list[Path]:
+    """Save each figure as ``out_dir/<name>.png``; return the paths in order."""
+    return [save_figure(fig, Path(out_dir) / f"{name}.png") for name, fig in figs.items()]
+
+
+def save_psd_plot(psds: Mapping[str, PSD], path: str | Path) -> Path:
+    """Save a cumulative PSD plot (log size) as PNG."""
+    return save_figure(cumulative_psd_figure(psds), path)
