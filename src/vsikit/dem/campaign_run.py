@@ -65,7 +65,7 @@ def run_to_end(run_dir: str | Path, n_ranks: int = 1, slice_s: float = 600.0,
     None for a fresh start) and ``status``.
     """
     run_dir = Path(run_dir)
-    cost = {"wall_s": 0.0, "parse_s": 0.0, "engine_cpu_s": 0.0, "python_cpu_s": 0.0,
+    cost: dict[str, Any] = {"wall_s": 0.0, "parse_s": 0.0, "engine_cpu_s": 0.0, "python_cpu_s": 0.0,
             "particle_steps": 0.0, "slices": 0} | read_cost(run_dir)
     while read_status(run_dir).get("status") != "complete":
         cpu0, child0 = time.process_time(), _children_cpu_s()

@@ -190,7 +190,7 @@ def run_spectrum(events: pd.DataFrame, particles: pd.DataFrame, rotor_radius_m: 
         gone = gone[(first >= fed_window_s[0]) & (first <= fed_window_s[1])]
     rows = rows[rows["id"].isin(gone)]
     d_all = np.round(size_of.reindex(rows["id"]).to_numpy(), 9)
-    sizes = (np.unique(np.round(particles["diameter_m"].to_numpy(), 9))
+    sizes = (np.unique(np.round(particles["diameter_m"].to_numpy(dtype=float), 9))
              if diameters_m is None else np.asarray(diameters_m, dtype=float))
     edges = bin_edges_j_kg()
     counts = np.zeros((sizes.size, len(KINDS), len(PARTS), edges.size - 1))
