@@ -8,6 +8,7 @@ folder, and NUL/control characters.
 
 from __future__ import annotations
 
+import re
 import tomllib
 from pathlib import Path
 
@@ -19,7 +20,7 @@ from vsikit.cli.main import app
 from vsikit.dem.case import Case, case_from_dict, case_to_toml, load_case
 from vsikit.dem.geometry import case_meshes
 from vsikit.dem.runner import build_run
-from vsikit.dem.script import input_script, segment_ends, segment_script
+from vsikit.dem.script import input_script, segment_ends, segment_script, segments_script
 from vsikit.errors import InputError
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples" / "dem"
@@ -59,7 +60,7 @@ ALLOWED = {"atom_style", "atom_modify", "boundary", "newton", "communicate", "un
            "hard_particles", "region", "create_box", "read_restart", "neighbor",
            "neigh_modify", "fix", "pair_style", "pair_coeff", "timestep", "compute", "dump",
            "thermo_style", "thermo", "thermo_modify", "restart", "run", "undump",
-           "create_atoms", "set", "group", "velocity", "write_restart", "#"}
+           "create_atoms", "set", "group", "velocity", "write_restart", "clear", "print", "#"}
 
 
 def _set(data: dict, dotted: str, value: object) -> dict:
@@ -145,10 +146,16 @@ def test_scripts_use_only_fixed_commands(stage: str) -> None:
     ends = segment_ends(case)
     texts += [segment_script(case, meshes, s, e, feed)
               for s, e in zip([0, *ends[:-1]], ends, strict=True) for feed in (True, False)]
+    texts += [segments_script(case, meshes, s, feed) for s in [0, *ends[:-1]]
+              for feed in (True, False)]
     for text in texts:
         words = {line.split()[0] for line in text.splitlines() if line.strip()}
         assert words <= ALLOWED, words - ALLOWED
         assert "shell" not in text and "python" not in text and "include" not in text
+        # the only print: a segment's end line, fixed words and a step number
+        prints = [ln for ln in text.splitlines() if ln.startswith("print")]
+        assert all(re.fullmatch(r'print "vsikit segment end \d+"', ln) for ln in prints)
+        assert len(prints) == text.count("\nclear\n") + 1 or text in texts[:2], prints
 
 
 def test_default_output_stays_under_out_dem(tmp_path: Path,

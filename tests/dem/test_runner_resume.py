@@ -1,9 +1,10 @@
 """The runner's segments, checkpoints, resumes, lock and repair, with a stand-in engine.
 
-The stand-in acts like the engine on a segment script: it reads ``restart.<start>``, writes
-one contact dump and one atoms dump per segment, and ``restart.<end>`` holding whether the
-feed's fix was there and whether the feed had ended. Like LIGGGHTS, it refuses a feed fix on
-a restart whose feed had ended.
+The stand-in acts like the engine on a script of segments separated by ``clear``: for each
+segment it reads ``restart.<start>``, writes one contact dump and one atoms dump into the
+segment's dump folder, ``restart.<end>`` holding whether the feed's fix was there and whether
+the feed had ended, and the segment's end line in its log. Like LIGGGHTS, it refuses a feed
+fix on a restart whose feed had ended, and stops there.
 """
 
 from __future__ import annotations
@@ -29,37 +30,41 @@ from vsikit.dem.event_files import read_events
 from vsikit.dem.lock import RunLock, RunLockedError
 from vsikit.dem.repair import repair_run
 from vsikit.dem.runner import ParserFailedError, build_run, read_status, run_case
-from vsikit.dem.script import segment_ends
+from vsikit.dem.script import segment_ends, segment_folder, segment_script
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples" / "dem"
 FEED_ENDS = 7000
 
 FAKE = """
 import re, sys
-script = open(sys.argv[1]).read()
-feed = "fix ins " in script
-m = re.search(r"read_restart restart\\.(\\d+)", script)
-start = int(m.group(1)) if m else 0
-end = int(re.findall(r"run (\\d+) upto", script)[-1])
-with open("calls.txt", "a") as fh:
-    fh.write(f"{start}-{end}-{'feed' if feed else 'nofeed'}\\n")
-if m and feed and "ended" in open(f"restart.{start}").read():
-    open("screen.txt", "w").write("ERROR: 'start' step can not be before current step\\n")
-    sys.exit(1)
 head = ("ITEM: TIMESTEP\\n{}\\nITEM: NUMBER OF ENTRIES\\n{}\\nITEM: BOX BOUNDS ff ff ff\\n"
         "0 1\\n0 1\\n0 1\\n")
-pid = end // 1000 + 1
-row = " ".join(["0.3"] * 12 + ["0", "7", str(pid)] + ["0"])
-with open(f"dumps/wall.{start}", "w") as fh:
-    fh.write(head.format(start + 5, 1) + "ITEM: ENTRIES " + "c " * 16 + "\\n" + row + "\\n")
-    fh.write(head.format(end, 0) + "ITEM: ENTRIES " + "c " * 16 + "\\n")
-with open(f"dumps/atoms.{start}", "w") as fh:
-    fh.write(head.format(start, 1).replace("ENTRIES", "ATOMS") + "ITEM: ATOMS id type x y z vx "
-             f"vy vz radius mass\\n{pid} 1 0.3 0 0 1 0 0 0.005 0.001\\n")
-if "write_restart" in script:
-    ended = "ended" if (feed and end >= FEED_ENDS) or "ended" in (
-        open(f"restart.{start}").read() if m else "") else "going"
-    open(f"restart.{end}", "w").write(("feed " if feed else "nofeed ") + ended)
+log = open("log.lammps", "w")
+for script in open(sys.argv[1]).read().split("\\nclear\\n"):
+    feed = "fix ins " in script
+    m = re.search(r"read_restart restart\\.(\\d+)", script)
+    start = int(m.group(1)) if m else 0
+    end = int(re.findall(r"run (\\d+) upto", script)[-1])
+    folder = re.search(r"dump da all custom \\d+ (\\S+)/atoms", script).group(1)
+    with open("calls.txt", "a") as fh:
+        fh.write(f"{start}-{end}-{'feed' if feed else 'nofeed'}\\n")
+    if m and feed and "ended" in open(f"restart.{start}").read():
+        open("screen.txt", "w").write("ERROR: 'start' step can not be before current step\\n")
+        sys.exit(1)
+    pid = end // 1000 + 1
+    row = " ".join(["0.3"] * 12 + ["0", "7", str(pid)] + ["0"])
+    with open(f"{folder}/wall.{start}", "w") as fh:
+        fh.write(head.format(start + 5, 1) + "ITEM: ENTRIES " + "c " * 16 + "\\n" + row + "\\n")
+        fh.write(head.format(end, 0) + "ITEM: ENTRIES " + "c " * 16 + "\\n")
+    with open(f"{folder}/atoms.{start}", "w") as fh:
+        fh.write(head.format(start, 1).replace("ENTRIES", "ATOMS") + "ITEM: ATOMS id type x y "
+                 f"z vx vy vz radius mass\\n{pid} 1 0.3 0 0 1 0 0 0.005 0.001\\n")
+    if "write_restart" in script:
+        ended = "ended" if (feed and end >= FEED_ENDS) or "ended" in (
+            open(f"restart.{start}").read() if m else "") else "going"
+        open(f"restart.{end}", "w").write(("feed " if feed else "nofeed ") + ended)
+    log.write(f"{end} 1 0.1\\nvsikit segment end {end}\\n")
+    log.flush()
 open("screen.txt", "w").write("")
 """.replace("FEED_ENDS", str(FEED_ENDS))
 
@@ -124,7 +129,8 @@ def test_resume_after_each_kind_of_leftover_equals_the_uninterrupted_run(
         == "interrupted"
     cp = cps.resume_point(run_dir)
     (run_dir / "events" / "part-9999999999.parquet.tmp").write_bytes(b"PAR1 cut short")
-    (run_dir / "dumps" / "wall.99999").write_text("ITEM: TIMESTEP\n99999\n")
+    (run_dir / segment_folder(99999)).mkdir(parents=True)
+    (run_dir / segment_folder(99999) / "wall.99999").write_text("ITEM: TIMESTEP\n99999\n")
     (run_dir / "checkpoints" / "9999999999.json.tmp").write_text("{")
     status = read_status(run_dir) | {"status": "running"}  # as a kill -9 leaves it
     (run_dir / "status.json").write_text(json.dumps(status))
@@ -140,10 +146,10 @@ def test_unparsed_dumps_of_a_finished_segment_are_parsed_not_rerun(
     case = load_case(EXAMPLES / "tiny_ci.toml")
     ends = segment_ends(case)
     # the engine finished the first segment, then the runner died before parsing its dumps
-    (run_dir / "in.segment").write_text(
-        __import__("vsikit.dem.script", fromlist=["x"]).segment_script(
-            case, [], 0, ends[0]).replace("fix m_", "# fix m_"))
-    subprocess.run(FakeEngine().command("in.segment", 1, "log", "screen"), cwd=run_dir,
+    (run_dir / "in.segments").write_text(
+        segment_script(case, [], 0, ends[0]).replace("fix m_", "# fix m_"))
+    (run_dir / segment_folder(0)).mkdir(parents=True)
+    subprocess.run(FakeEngine().command("in.segments", 1, "log", "screen"), cwd=run_dir,
                    check=True)
     cps.mark_engine_done(run_dir, ends[0], True)
     res = run_case(run_dir, engine=FakeEngine(), poll_s=0.01)
@@ -222,7 +228,7 @@ def test_damaged_files_give_a_named_error_and_repair_makes_it_whole(
         cp = cps.resume_point(run_dir)
         target = {"status": run_dir / "status.json",
                   "part": run_dir / "events" / cp.parts[-1] if cp.parts else None,
-                  "dump": run_dir / "dumps" / "wall.0",
+                  "dump": run_dir / segment_folder(cp.step) / "wall.0",
                   "checkpoint": run_dir / "checkpoints" / f"{cp.step:010d}.npz"}[damage]
         assert target is not None
         if damage == "dump":  # a segment whose engine ended, its dumps unparsed
@@ -274,7 +280,8 @@ def test_a_garbage_dump_is_a_named_error(run_dir: Path) -> None:
     cp = cps.resume_point(run_dir)
     end = segment_ends(load_case(run_dir / "case.toml"))[0]
     assert cp.step == 0
-    (run_dir / "dumps" / "pair.0").write_text("hello\nworld\n")
+    (run_dir / segment_folder(0)).mkdir(parents=True, exist_ok=True)
+    (run_dir / segment_folder(0) / "pair.0").write_text("hello\nworld\n")
     cps.mark_engine_done(run_dir, end, True)
     with pytest.raises(DumpError, match=r"pair\.0: not a readable dump file"):
         run_case(run_dir, engine=FakeEngine(), poll_s=0.01)

@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -34,6 +35,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 from numpy.typing import NDArray
 
+from vsikit.dem.script import DUMPS, segment_folder
 from vsikit.errors import VsikitError
 
 CHECKPOINTS = "checkpoints"
@@ -220,9 +222,11 @@ def resume_point(run_dir: Path) -> Checkpoint:
     return newest
 
 
-def discard_after(run_dir: Path, cp: Checkpoint, keep_dumps: bool) -> None:
+def discard_after(run_dir: Path, cp: Checkpoint, keep_end: int | None = None) -> None:
     """Remove what segments after ``cp`` left: unfinished parts, later checkpoints, marks
-    and (unless ``keep_dumps``) the dumps. Restart files are never removed."""
+    and dumps; with ``keep_end``, the mark of the segment from ``cp`` to ``keep_end`` and its
+    dumps stay (its engine had finished: the runner parses them instead of running it
+    again). Restart files are never removed."""
     keep = set(cp.parts)
     events = run_dir / "events"
     for p in events.glob("part-*") if events.is_dir() else ():
@@ -233,15 +237,25 @@ def discard_after(run_dir: Path, cp: Checkpoint, keep_dumps: bool) -> None:
         step = p.name.split(".", 1)[0]
         if not step.isdigit() or int(step) > cp.step or p.name.endswith(".tmp") \
                 or ".tmp." in p.name:
-            if not (keep_dumps and p.suffix == ".engine"):
+            if not (keep_end is not None and p.name == f"{_name(keep_end)}.engine"):
                 p.unlink()
-    if not keep_dumps:
-        clear_dumps(run_dir)
+    clear_dumps(run_dir, keep=cp.step if keep_end is not None else None)
 
 
-def clear_dumps(run_dir: Path) -> None:
-    """Delete every file in ``dumps/``."""
-    dumps = run_dir / "dumps"
+def clear_dumps(run_dir: Path, only: int | None = None, keep: int | None = None) -> None:
+    """Delete the dumps in ``dumps/``: those of the segment that starts at step ``only``
+    (its folder, :func:`~vsikit.dem.script.segment_folder`), or else all of them but those
+    of the segment that starts at ``keep``."""
+    dumps = run_dir / DUMPS
     dumps.mkdir(exist_ok=True)
+    if only is not None:
+        shutil.rmtree(run_dir / segment_folder(only), ignore_errors=True)
+        return
+    kept = (run_dir / segment_folder(keep)) if keep is not None else None
     for p in dumps.iterdir():
-        p.unlink()
+        if p == kept:
+            continue
+        if p.is_dir():
+            shutil.rmtree(p)
+        else:
+            p.unlink()

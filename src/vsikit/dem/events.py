@@ -52,7 +52,8 @@ class EventParser:
     Parameters
     ----------
     run_dir:
-        The run folder (dumps are read from ``run_dir/dumps``).
+        The run folder (dumps are read from ``run_dir/dumps``, or from the folder set in
+        :attr:`dump_dir`: the runner reads each segment's own).
     mesh_kinds:
         Event kind of each mesh id, e.g. ``{0: "particle-rotor", 1: "particle-bed"}``.
     time_step_s:
@@ -86,6 +87,7 @@ class EventParser:
                  batch_bytes: int = 8 << 20, delete_parsed: bool = True,
                  workers: int = 1) -> None:
         self.run_dir = Path(run_dir)
+        self.dump_dir = self.run_dir / "dumps"
         self.contact = contact
         self.batch_files, self.batch_bytes = batch_files, batch_bytes
         self.workers = max(1, int(workers))
@@ -287,7 +289,7 @@ class EventParser:
         ``workers`` > 1, batches are parsed in a :class:`~vsikit.dem.dump_batches.BatchPool`
         and taken in order.
         """
-        found = [f for f in complete_dumps(os.path.join(self.run_dir, "dumps"), final)
+        found = [f for f in complete_dumps(str(self.dump_dir), final)
                  if f[3] not in self._parsed]
         batches = batches_of(found, self.batch_files, self.batch_bytes)
         if self.workers > 1 and len(batches) > 1 and self._pool is None:

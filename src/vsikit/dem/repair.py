@@ -110,7 +110,7 @@ def repair_run(run_dir: str | Path) -> RepairReport:
                 set_aside(js, "checkpoint unusable (" + "; ".join(issues) + ")")
                 if npz.exists():
                     set_aside(npz, "belongs to an unusable checkpoint")
-        bad_dumps = [p for p in sorted((run_dir / "dumps").glob("*"))
+        bad_dumps = [p for p in sorted((run_dir / "dumps").rglob("*"))
                      if p.is_file() and not _readable_dump(p)]
         for p in bad_dumps:
             set_aside(p, "not a readable dump file")

@@ -23,10 +23,8 @@ from __future__ import annotations
 
 import json
 import math
-import re
 import shutil
 import signal
-import subprocess
 import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
@@ -42,17 +40,16 @@ from vsikit.dem.events import EventParser
 from vsikit.dem.geometry import Mesh, case_meshes
 from vsikit.dem.limits import MAX_RANKS
 from vsikit.dem.lock import RunLock
-from vsikit.dem.process import Interrupted, SignalGuard, signals_held, spawn, stop
+from vsikit.dem.process import Interrupted, SignalGuard
 from vsikit.dem.run_folder import build_run, clean_run, load_run
-from vsikit.dem.script import segment_ends, segment_script
+from vsikit.dem.script import segment_ends, segment_folder, segments_script
+from vsikit.dem.segment_engine import SCRIPT, SegmentEngine
 from vsikit.errors import InputError, VsikitError
 
 __all__ = ["ParserFailedError", "Progress", "RunResult", "build_run", "load_run", "read_status",
            "run_case"]
 
-_THERMO = re.compile(r"^\s*(\d+)\s+(\d+)\s+([-+.\deE]+)\s*$")
 _FEED_ENDED = "'start' step can not be before current step"
-_INSERTED = re.compile(r"a total of (\d+) particle templates")
 
 
 @dataclass(frozen=True)
@@ -196,6 +193,7 @@ class _Run:
         self.parse_alone_s = 0.0  # parsing while no engine runs
         self.parse_cpu_s = 0.0
         self._engine_running = False
+        self.engine_run: SegmentEngine | None = None
         self.particles = 0
 
     def _parse(self, final: bool = False) -> None:
@@ -221,7 +219,7 @@ class _Run:
         cp = cps.resume_point(run_dir)
         ends = [e for e in segment_ends(case) if e > cp.step]
         done = cps.engine_done(run_dir, ends[0])
-        cps.discard_after(run_dir, cp, keep_dumps=done is not None)
+        cps.discard_after(run_dir, cp, keep_end=ends[0] if done is not None else None)
         for p in run_dir.glob("events.parquet*"):  # derived from the parts: made at the end
             p.unlink()
         state = cp.state(run_dir)
@@ -234,24 +232,24 @@ class _Run:
         feed, start, parts = cp.feed, cp.step, list(cp.parts)
         try:
             for end in ends:
-                self.parser.start_part(cps.part_name(start))
+                self._start_part(start)
                 if done is not None and end == ends[0]:
                     feed = bool(done["feed"])  # the engine had finished: parse its dumps
                 else:
-                    self._check_wall()
                     feed = self._segment(start, end, feed, state)
                     cps.mark_engine_done(run_dir, end, feed)
                 self._parse(final=True)
                 part = self.parser.commit_part()
                 parts += [part.name] if part is not None else []
                 if end == case.n_steps:
+                    self._engine_ended()
                     return self._finish(resumed)
                 restart = run_dir / f"restart.{end}"
                 new = Checkpoint(end, tuple(parts), feed, self.parser.n_events,
                                  restart.stat().st_size if restart.exists() else 0)
                 state = self.parser.state()
                 cps.commit(run_dir, new, state)
-                cps.clear_dumps(run_dir)
+                cps.clear_dumps(run_dir, only=start)
                 self.parser.forget_parsed()
                 (run_dir / cps.CHECKPOINTS / f"{end:010d}.engine").unlink(missing_ok=True)
                 _write_status(run_dir, {"last_step": end, "n_events": self.parser.n_events})
@@ -259,6 +257,7 @@ class _Run:
                 if until_step is not None and end >= until_step:
                     raise _WallLimit
         except (Interrupted, _WallLimit) as exc:
+            self._stop_engine()
             status = read_status(run_dir)
             if status.get("status") == "complete":  # stopped while tidying up: it is done
                 return self._result("complete", self.case.n_steps, int(status["n_events"]),
@@ -270,9 +269,18 @@ class _Run:
             return self._result("interrupted", int(last), self._committed_events(),
                                 self.parser.n_dumps, resumed, name)
         except BaseException as exc:
+            self._stop_engine()
             _write_status(run_dir, {"status": "failed", "errors": [str(exc)[:500]]})
             raise
+        finally:
+            self._stop_engine()
         raise AssertionError("unreachable: the last segment ends the run")
+
+    def _start_part(self, start: int) -> None:
+        """Send the next events to the part of the segment that starts at ``start``, from
+        that segment's dumps."""
+        self.parser.start_part(cps.part_name(start))
+        self.parser.dump_dir = self.run_dir / segment_folder(start)
 
     def _result(self, status: str, steps: int, n_events: int, n_dumps: int,
                 resumed: int | None, sig: str | None = None) -> RunResult:
@@ -288,87 +296,99 @@ class _Run:
             raise _WallLimit
 
     def _segment(self, start: int, end: int, feed: bool, state: dict) -> bool:
-        """Run the engine from ``start`` to ``end``; return whether the next segment feeds
-        particles (not once the log says every particle was inserted)."""
+        """Have the engine run the segment from ``start`` to ``end`` (the engine already
+        running on from the segment before, or a new one); return whether the next segment
+        feeds particles.
+
+        Segments feed until the engine refuses the feed's fix on a restart file written
+        after the feed had ended (it answers so every time): from then on the run goes on
+        without the fix, and the checkpoint remembers it. The rule depends on the restart
+        file alone, so an uninterrupted and a resumed run make the same choice.
+        """
         while True:
-            text = segment_script(self.case, self.meshes, start, end, feed)
-            cps.write_atomic(self.run_dir / "in.segment", text)
-            rc, screen = self._engine(start)
+            eng = self.engine_run
+            if eng is None or eng.feed != feed:
+                self._stop_engine()
+                self._check_wall()
+                eng = self._start_engine(start, feed)
+            if self._follow(eng, end):
+                return feed
+            rc, screen = eng.result()
+            self._stop_engine()
             if rc != 0 and feed and _FEED_ENDED in screen:
-                # the feed had ended before this restart: run on without the feed's fix,
-                # and remember it with the checkpoint (the engine answers so every time)
                 if start:
                     cps.set_feed(self.run_dir, start, False)
-                cps.clear_dumps(self.run_dir)
                 self.parser.forget_parsed()
                 if state:
                     self.parser.restore(state)
-                self.parser.start_part(cps.part_name(start))
+                self._start_part(start)
                 feed = False
                 continue
-            errors = self.engine.error_lines(screen)
-            if rc != 0 or errors:
-                out = (self.run_dir / "engine_stdout.txt").read_text(errors="replace")
-                log = self.run_dir / "log.lammps"
-                errors = errors or self.engine.error_lines(
-                    (log.read_text(errors="replace") if log.exists() else "") + "\n" + out)
-                tail = out.splitlines()[-5:]
-                killed = (f" (killed by signal {-rc}: out of memory?)" if rc < 0 else "")
-                raise EngineRunError("the engine stopped" + killed + ": "
-                                     + " | ".join(errors or tail)
-                                     + f" (see {self.run_dir / 'log.lammps'}; the next "
-                                     f"'vsikit dem run' resumes from step {start})")
-            log = self.run_dir / "log.lammps"
-            inserted = _INSERTED.findall(log.read_text(errors="replace")) if log.exists() else []
-            return feed and not (inserted and int(inserted[-1]) >= self.case.particles.count)
+            self._raise_engine_error(rc, screen, start)
 
-    def _engine(self, start: int) -> tuple[int, str]:
-        """Run the engine on ``in.segment`` while parsing its dumps; return (rc, screen)."""
+    def _start_engine(self, start: int, feed: bool) -> SegmentEngine:
+        """A new engine on every segment from ``start``, each segment's dump folder empty."""
         run_dir = self.run_dir
-        log, screen = run_dir / "log.lammps", run_dir / "screen.txt"
-        for p in (log, screen):
-            p.unlink(missing_ok=True)
-        cmd = self.engine.command("in.segment", self.n_ranks, log.name, screen.name)
-        offset, last_step = 0, start
-        with open(run_dir / "engine_stdout.txt", "w") as out:
-            proc: subprocess.Popen | None = None
-            t_start = time.perf_counter()
-            try:
-                # a stop signal during the fork would raise inside the interpreter's fork
-                # hooks (printed, then lost): it waits until the engine is started and
-                # recorded, and then stops it through the ``finally`` below
-                with signals_held():
-                    proc = spawn(cmd, run_dir, out)
-                    self.lock.record_engine(proc.pid)
-                    t_start, self._engine_running = time.perf_counter(), True
-                while proc.poll() is None:
-                    try:
-                        proc.wait(timeout=self.poll_s)
-                    except subprocess.TimeoutExpired:
-                        pass
-                    if log.exists():
-                        with open(log, errors="replace") as fh:
-                            fh.seek(offset)
-                            chunk = fh.read()
-                            offset = fh.tell()
-                        for line in chunk.splitlines():
-                            m = _THERMO.match(line)
-                            if m:
-                                last_step, self.particles = int(m.group(1)), int(m.group(2))
-                        if self.progress is not None and chunk:
-                            self._report(last_step)
-                    self._engine_running = proc.poll() is None
-                    self._parse()
-                    self._check_wall()
-            finally:
-                if proc is not None:
-                    stop(proc)
-                    self.lock.record_engine(None)
-                self._engine_running = False
-                self.engine_s += time.perf_counter() - t_start
-        assert proc is not None
-        rc = proc.wait()
-        return rc, screen.read_text(errors="replace") if screen.exists() else ""
+        cps.write_atomic(run_dir / SCRIPT, segments_script(self.case, self.meshes, start, feed))
+        for s in [start, *(e for e in segment_ends(self.case)[:-1] if e > start)]:
+            cps.clear_dumps(run_dir, only=s)
+            (run_dir / segment_folder(s)).mkdir(parents=True)
+        eng = SegmentEngine(run_dir, self.engine, self.n_ranks, self.lock, start, feed)
+        self.engine_run = eng
+        eng.start()
+        self._engine_running = True
+        return eng
+
+    def _follow(self, eng: SegmentEngine, end: int) -> bool:
+        """Parse the current segment's dumps while the engine runs, until the log says the
+        segment ending at ``end`` is complete (True) or the engine ends without saying so
+        (False)."""
+        while True:
+            if end in eng.watch.ends:
+                return True
+            if not eng.running():
+                eng.read_log()
+                return end in eng.watch.ends
+            grew = eng.poll(self.poll_s)
+            self.particles = eng.watch.particles
+            if self.progress is not None and grew:
+                self._report(eng.watch.step)
+            self._engine_running = eng.running()
+            self._parse()
+            self._check_wall()
+
+    def _engine_ended(self) -> None:
+        """After the last segment: wait for the engine to exit; an error: raise it."""
+        eng = self.engine_run
+        if eng is None:  # the last segment's dumps were parsed on resume
+            return
+        rc, screen = eng.result()
+        self._stop_engine()
+        if rc != 0 or self.engine.error_lines(screen):
+            self._raise_engine_error(rc, screen, eng.start_step)
+
+    def _stop_engine(self) -> None:
+        eng, self.engine_run = self.engine_run, None
+        if eng is not None:
+            eng.stop()
+            self.engine_s += eng.wall_s
+        self._engine_running = False
+
+    def _raise_engine_error(self, rc: int, screen: str, start: int) -> None:
+        errors = self.engine.error_lines(screen)
+        out_path = self.run_dir / "engine_stdout.txt"
+        out = out_path.read_text(errors="replace") if out_path.exists() else ""
+        log = self.run_dir / "log.lammps"
+        errors = errors or self.engine.error_lines(
+            (log.read_text(errors="replace") if log.exists() else "") + "\n" + out)
+        tail = out.splitlines()[-5:]
+        killed = (f" (killed by signal {-rc}: out of memory?)" if rc < 0 else "")
+        last = read_status(self.run_dir).get("last_step", start)
+        raise EngineRunError("the engine stopped" + killed + ": "
+                             + " | ".join(errors or tail or ["it ended without finishing "
+                                                             "its segment"])
+                             + f" (see {log}; the next 'vsikit dem run' resumes from step "
+                             f"{last})")
 
     def _report(self, step: int) -> None:
         assert self.progress is not None

@@ -134,6 +134,9 @@ def feed_lines(case: Case) -> list[str]:
     return lines
 
 
+#: The run folder's dump folder (relative to the run folder).
+DUMPS = "dumps"
+
 #: Dump steps per chunk file, whatever the particle count.
 DUMPS_PER_CHUNK = 200
 
@@ -150,42 +153,46 @@ def chunk_steps(case: Case) -> int:
     return case.dump_every * DUMPS_PER_CHUNK
 
 
-def contact_dump_lines(case: Case, step: int | None) -> list[str]:
-    """The wall and pair dumps: into the chunk file of ``step``, or (None) one file a step."""
+def contact_dump_lines(case: Case, step: int | None, folder: str = DUMPS) -> list[str]:
+    """The wall and pair dumps: into the chunk file of ``step``, or (None) one file a step,
+    in ``folder`` (relative to the run folder)."""
     wall = " ".join(f"c_wl[{i}]" for i in range(1, LOCAL_COLUMNS + 1))
     pair = " ".join(f"c_pl[{i}]" for i in range(1, LOCAL_COLUMNS + 1))
     name = "*" if step is None else str(step)
     n = case.dump_every
-    return [f"dump dw all local {n} dumps/wall.{name} {wall}",
-            f"dump dp all local {n} dumps/pair.{name} {pair}"]
+    return [f"dump dw all local {n} {folder}/wall.{name} {wall}",
+            f"dump dp all local {n} {folder}/pair.{name} {pair}"]
 
 
-def chunked_run_lines(case: Case, start_step: int, end_step: int | None = None) -> list[str]:
+def chunked_run_lines(case: Case, start_step: int, end_step: int | None = None,
+                      folder: str = DUMPS) -> list[str]:
     """Run from ``start_step`` to ``end_step`` (default: the last step) in chunks, each with
-    its own contact dump files; chunks start at multiples of :func:`chunk_steps`."""
+    its own contact dump files in ``folder``; chunks start at multiples of
+    :func:`chunk_steps`."""
     size = chunk_steps(case)
     last = case.n_steps if end_step is None else end_step
     ends = [*range((start_step // size + 1) * size, last, size), last]
     lines = []
     begin = start_step
     for end in ends:
-        lines += contact_dump_lines(case, begin)
+        lines += contact_dump_lines(case, begin, folder)
         lines += [f"run {end} upto", "undump dw", "undump dp"]
         begin = end
     return lines
 
 
-def output_lines(case: Case, restarts: bool = True) -> list[str]:
-    """Integration, local and atom dumps, thermo output and (``restarts``) restart files."""
-    lines = contact_dump_lines(case, None) if case.stage == "channel" else []
+def output_lines(case: Case, restarts: bool = True, folder: str = DUMPS) -> list[str]:
+    """Integration, local and atom dumps (into ``folder``), thermo output and
+    (``restarts``) restart files."""
+    lines = contact_dump_lines(case, None, folder) if case.stage == "channel" else []
     restart = [f"restart {case.every(case.run.restart_interval_s)} restart.*"] if restarts else []
     return [
         "fix integr all nve/sphere",
         "compute wl all wall/gran/local pos vel id delta",
         "compute pl all pair/gran/local pos vel id delta",
         *lines,
-        f"dump da all custom {case.every(case.run.atom_dump_interval_s)} dumps/atoms.* id type "
-        "x y z vx vy vz radius mass",
+        f"dump da all custom {case.every(case.run.atom_dump_interval_s)} {folder}/atoms.* id "
+        "type x y z vx vy vz radius mass",
         "thermo_style custom step atoms cpu",
         f"thermo {case.every(case.run.thermo_interval_s)}",
         "thermo_modify lost ignore norm no flush yes",
@@ -248,10 +255,28 @@ def segment_ends(case: Case) -> list[int]:
     return [*range(every, case.n_steps, every), case.n_steps]
 
 
+def segment_folder(start_step: int) -> str:
+    """Dump folder of the segment that starts at ``start_step``, relative to the run folder:
+    each segment writes its own, so that one engine process can run on into the next segment
+    while the runner parses and commits the one before (both write the dumps of the step
+    between them).
+
+    >>> segment_folder(5025)
+    'dumps/0000005025'
+    """
+    return f"{DUMPS}/{start_step:010d}"
+
+
+#: Line the engine writes to its log once a segment's restart file and dumps are complete
+#: (``vsikit segment end <step>``); the engine buffers it until its next thermo output.
+SEGMENT_END = "vsikit segment end"
+
+
 def segment_script(case: Case, meshes: list[Mesh], start_step: int, end_step: int,
                    feed: bool = True) -> str:
     """Script of one segment: from a new box (``start_step`` 0) or ``restart.<start_step>``
-    up to ``end_step``, ending with ``restart.<end_step>`` unless it is the last step.
+    up to ``end_step``, ending with ``restart.<end_step>`` unless it is the last step, then
+    the :data:`SEGMENT_END` line; its dumps go into :func:`segment_folder`.
 
     Every run goes through the same segments, whether it is interrupted or not: a segment's
     script and its restart file are the same either way, so a run resumed from a restart
@@ -260,14 +285,43 @@ def segment_script(case: Case, meshes: list[Mesh], start_step: int, end_step: in
     segments after the feed has ended, whose restart files carry no state of the feed).
     """
     restart = None if start_step == 0 else f"restart.{start_step}"
+    folder = segment_folder(start_step)
     lines = header_lines(case, restart) + mesh_lines(case, meshes)
     if case.stage != "channel" and feed:
         lines += feed_lines(case)
-    lines += output_lines(case, restarts=False)
+    lines += output_lines(case, restarts=False, folder=folder)
     if case.stage == "channel":
         lines += channel_release_lines(case)
     else:
-        lines += chunked_run_lines(case, start_step, end_step)
+        lines += chunked_run_lines(case, start_step, end_step, folder)
     if end_step < case.n_steps:
         lines.append(f"write_restart restart.{end_step}")
+    lines.append(f'print "{SEGMENT_END} {end_step}"')
     return "\n".join(lines) + "\n"
+
+
+def segments_script(case: Case, meshes: list[Mesh], start_step: int, feed: bool = True
+                    ) -> str:
+    """The segments from ``start_step`` to the last step, for one engine process: each
+    segment's own :func:`segment_script`, one after the other, with ``clear`` between them.
+
+    ``clear`` puts the engine back in the state of a new process, and the next segment
+    starts from the restart file the one before wrote, exactly as a new process would: the
+    restart files and dumps are byte for byte those of one process per segment (checked on
+    this engine), so a resumed run still equals an uninterrupted one, and the engine starts
+    (``mpirun``, MPI set-up, loading the program) once per call instead of once per
+    segment. ``feed`` applies to every segment; the runner starts the engine again when the
+    feed ends (:mod:`vsikit.dem.runner`).
+
+    >>> from vsikit.dem.case import case_from_dict
+    >>> case = case_from_dict({"run": {"simulated_time_s": 0.025}})
+    >>> text = segments_script(case, [], segment_ends(case)[0])
+    >>> text.count("clear"), text.count("read_restart"), text.count(SEGMENT_END)
+    (1, 2, 2)
+    """
+    ends = [e for e in segment_ends(case) if e > start_step]
+    texts = []
+    for end in ends:
+        texts.append(segment_script(case, meshes, start_step, end, feed))
+        start_step = end
+    return "clear\n".join(texts)
