@@ -13,8 +13,10 @@ The engine part runs examples/dem/tiny_ci.toml at 1x and 10x its particles and f
     the loop; the baseline of the 0.8x target;
 (c) the whole pipeline (``run_case``: segments, dumps, parser, checkpoints).
 
-It prints particle-steps per CPU-second (engine processes, parser workers and this process)
-and the wall time of each, (c)/(b) (target >= 0.8x) and (c)/(a), and the parser's share two
+(b) and (c) run ``--repeats`` times (default 3), one after the other, and the repeat with
+the median (c)/(b) is shown in detail beside every repeat's ratio: on a shared machine one
+run's CPU-seconds drift by 10 % or more. It prints particle-steps per CPU-second (engine
+processes, parser workers and this process) and the wall time of each, (c)/(b) (target >= 0.8x) and (c)/(a), and the parser's share two
 ways: its CPU over the engine's (the runner's other work, polling, checkpoints and the
 final merge, apart), and its wall time not overlapped with the engine over the engine's
 wall time (target < 10 % at 10x). With ``--ranks 1 2`` it also runs (a) on 2 ranks
@@ -154,65 +156,82 @@ def engine_alone(run_dir: Path, script: str, ranks: int = 1) -> tuple[float, flo
 
 
 def pipeline_vs_engine(scale: int, sim_time_s: float, tmp: Path, ranks: list[int],
-                       workers: int | None) -> dict:
+                       workers: int | None, repeats: int = 3) -> dict:
     """(a) the engine without output, (b) the bare engine doing the same job (``in.vsi``),
-    (c) the whole pipeline, on the same case; see the module docstring."""
+    (c) the whole pipeline, on the same case; (b) and (c) ``repeats`` times, one after the
+    other, so that a machine whose speed drifts weighs on both alike. See the module
+    docstring."""
     case = scaled_case(scale, sim_time_s)
-    out: dict = {"particles": case.particles.count}
+    out: dict = {"particles": case.particles.count, "runs": []}
     quiet = build_run(case, tmp / f"{case.name}_quiet")
     (quiet / "in.bare").write_text(bare_script((quiet / "in.vsi").read_text(), case.n_steps))
     for n in ranks:
         out[f"a_wall_{n}"], out[f"a_cpu_{n}"], steps = engine_alone(quiet, "in.bare", n)
         if n == 1:
             out["particle_steps"] = steps
-    same_job = build_run(case, tmp / f"{case.name}_same_job")
-    out["b_wall"], out["b_cpu"], _ = engine_alone(same_job, "in.vsi")
-    out["b_dump_mb"] = sum(p.stat().st_size for p in (same_job / "dumps").iterdir()) / 1e6
-    shutil.rmtree(same_job)
-    run_dir = build_run(case, tmp / case.name)
-    cpu0, child0 = time.process_time(), _children_cpu_s()
-    res = run_case(run_dir, n_ranks=1, parse_workers=workers)
-    out["c_py_cpu"] = time.process_time() - cpu0
-    out["c_child_cpu"] = _children_cpu_s() - child0  # the engine's processes
-    status = json.loads((run_dir / "status.json").read_text())
-    out["c_worker_cpu"] = float(status.get("parse_workers_cpu_s", 0.0))
-    out.update(c_wall=res.wall_s, c_engine_wall=res.engine_s, c_parse_s=res.parse_s,
-               c_parse_alone_s=res.parse_alone_s, c_parse_cpu=res.parse_cpu_s,
-               events=res.n_events)
+    for k in range(repeats):
+        r: dict = {}
+        same_job = build_run(case, tmp / f"{case.name}_same_job_{k}")
+        r["b_wall"], r["b_cpu"], _ = engine_alone(same_job, "in.vsi")
+        r["b_dump_mb"] = sum(p.stat().st_size for p in (same_job / "dumps").iterdir()) / 1e6
+        shutil.rmtree(same_job)
+        run_dir = build_run(case, tmp / f"{case.name}_{k}")
+        cpu0, child0 = time.process_time(), _children_cpu_s()
+        res = run_case(run_dir, n_ranks=1, parse_workers=workers)
+        r["c_py_cpu"] = time.process_time() - cpu0
+        r["c_child_cpu"] = _children_cpu_s() - child0  # the engine's processes
+        status = json.loads((run_dir / "status.json").read_text())
+        r["c_worker_cpu"] = float(status.get("parse_workers_cpu_s", 0.0))
+        r.update(c_wall=res.wall_s, c_engine_wall=res.engine_s, c_parse_s=res.parse_s,
+                 c_parse_alone_s=res.parse_alone_s, c_parse_cpu=res.parse_cpu_s,
+                 events=res.n_events)
+        r["engine_cpu"] = r["c_child_cpu"] - r["c_worker_cpu"]  # pool workers are children
+        r["parser_cpu"] = r["c_parse_cpu"] + r["c_worker_cpu"]
+        r["runner_cpu"] = r["c_py_cpu"] - r["c_parse_cpu"]  # polling, checkpoints, the merge
+        r["c_cpu"] = r["engine_cpu"] + r["parser_cpu"] + r["runner_cpu"]
+        r["ratio"] = r["b_cpu"] / r["c_cpu"]
+        shutil.rmtree(run_dir)
+        out["runs"].append(r)
     return out
 
 
-def report(scale: int, sim_time_s: float, r: dict) -> str:
-    """The benchmark's lines for one scale."""
-    ps = r["particle_steps"]
-    engine_cpu = r["c_child_cpu"] - r["c_worker_cpu"]  # pool workers are children too
-    parser_cpu = r["c_parse_cpu"] + r["c_worker_cpu"]
-    runner_cpu = r["c_py_cpu"] - r["c_parse_cpu"]  # polling, checkpoints, the merge
-    c_cpu = engine_cpu + parser_cpu + runner_cpu
-    lines = [f"tiny case x{scale} ({r['particles']} particles, {sim_time_s * 1000:g} ms, "
-             f"1 rank, {ps:.3g} particle-steps):"]
-    for name, cpu, wall in (("(a) engine, no dumps  ", r["a_cpu_1"], r["a_wall_1"]),
+def report(scale: int, sim_time_s: float, out: dict) -> str:
+    """The benchmark's lines for one scale: the repeat with the median (c)/(b) in detail,
+    and every repeat's ratios."""
+    ps = out["particle_steps"]
+    runs = sorted(out["runs"], key=lambda r: r["ratio"])
+    r = runs[(len(runs) - 1) // 2]
+    lines = [f"tiny case x{scale} ({out['particles']} particles, {sim_time_s * 1000:g} ms, "
+             f"1 rank, {ps:.3g} particle-steps; (b) and (c) {len(runs)} times, the median "
+             "repeat shown):"]
+    for name, cpu, wall in (("(a) engine, no dumps  ", out["a_cpu_1"], out["a_wall_1"]),
                             ("(b) engine, same job  ", r["b_cpu"], r["b_wall"]),
-                            ("(c) whole pipeline    ", c_cpu, r["c_wall"])):
+                            ("(c) whole pipeline    ", r["c_cpu"], r["c_wall"])):
         lines.append(f"  {name} {ps / cpu / 1e6:5.2f} M particle-steps/CPU-s "
                      f"({cpu:5.1f} CPU-s, wall {wall:5.1f} s)")
+    engine_cpu, parser_cpu, runner_cpu = r["engine_cpu"], r["parser_cpu"], r["runner_cpu"]
     lines += [
         f"  (b) wrote {r['b_dump_mb']:.0f} MB of dumps; pipeline CPU: engine {engine_cpu:.1f}, "
         f"parser {parser_cpu:.2f} ({r['c_worker_cpu']:.2f} in pool workers), rest of the "
         f"runner {runner_cpu:.2f} s",
-        f"  (c)/(b) = {r['b_cpu'] / c_cpu:.2f}x per CPU-s, {r['b_wall'] / r['c_wall']:.2f}x "
-        f"in wall (target >= 0.8x); (c)/(a) = {r['a_cpu_1'] / c_cpu:.2f}x per CPU-s",
+        f"  (c)/(b) = {r['ratio']:.2f}x per CPU-s, {r['b_wall'] / r['c_wall']:.2f}x "
+        f"in wall (target >= 0.8x); (c)/(a) = {out['a_cpu_1'] / r['c_cpu']:.2f}x per CPU-s",
+        "  (c)/(b) per CPU-s in each repeat: "
+        + ", ".join(f"{x['ratio']:.2f}x" for x in out["runs"])
+        + "; in wall: " + ", ".join(f"{x['b_wall'] / x['c_wall']:.2f}x" for x in out["runs"]),
         f"  parser share: CPU {100 * parser_cpu / engine_cpu:.1f} % of the engine's (with the "
         f"rest of the runner {100 * (parser_cpu + runner_cpu) / engine_cpu:.1f} %); wall "
         f"not overlapped with the engine {r['c_parse_alone_s']:.2f} s = "
         f"{100 * r['c_parse_alone_s'] / r['c_engine_wall']:.1f} % of the engine's wall "
         f"{r['c_engine_wall']:.1f} s (target < 10 % at x10); all pipeline wall outside the "
-        f"engine {r['c_wall'] - r['c_engine_wall']:.2f} s; {r['events']} events"]
-    if "a_wall_2" in r:
-        speedup = r["a_wall_1"] / r["a_wall_2"]
+        f"engine {r['c_wall'] - r['c_engine_wall']:.2f} s; {r['events']} events",
+        "  parser CPU share in each repeat: "
+        + ", ".join(f"{100 * x['parser_cpu'] / x['engine_cpu']:.1f} %" for x in out["runs"])]
+    if "a_wall_2" in out:
+        speedup = out["a_wall_1"] / out["a_wall_2"]
         lines.append(f"  (a) on 2 ranks: {speedup:.2f}x the wall speed of 1 rank (parallel "
-                     f"efficiency {speedup / 2:.2f}), CPU {r['a_cpu_2']:.1f} s against "
-                     f"{r['a_cpu_1']:.1f} s")
+                     f"efficiency {speedup / 2:.2f}), CPU {out['a_cpu_2']:.1f} s against "
+                     f"{out['a_cpu_1']:.1f} s")
     return "\n".join(lines)
 
 
@@ -225,6 +244,8 @@ def main() -> None:
                     help="ranks of the engine alone (a); 1 2 adds the parallel efficiency")
     ap.add_argument("--workers", type=int, default=None,
                     help="parser processes of the pipeline (default: the runner's)")
+    ap.add_argument("--repeats", type=int, default=3,
+                    help="runs of (b) and (c) each, one after the other (the median shown)")
     ap.add_argument("--skip-synthetic", action="store_true")
     args = ap.parse_args()
 
@@ -245,7 +266,8 @@ def main() -> None:
     print(f"load average at the start: {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
     for scale in args.scales:
         with tempfile.TemporaryDirectory() as tmp:
-            r = pipeline_vs_engine(scale, args.sim_time_s, Path(tmp), args.ranks, args.workers)
+            r = pipeline_vs_engine(scale, args.sim_time_s, Path(tmp), args.ranks, args.workers,
+                                   max(1, args.repeats))
         print(report(scale, args.sim_time_s, r), flush=True)
     print(f"load average at the end: {os.getloadavg()[0]:.1f}")
 

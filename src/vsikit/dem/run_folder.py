@@ -102,7 +102,7 @@ def clean_run(run_dir: Path) -> None:
     for p in [*run_dir.glob("restart.*"), *run_dir.glob("events.parquet*")]:
         p.unlink()
     for name in ("particles.parquet", "final_particles.parquet", "final_particles.json",
-                 "in.segment", "log.lammps", "screen.txt", "engine_stdout.txt"):
+                 "in.segment", "in.segments", "log.lammps", "screen.txt", "engine_stdout.txt"):
         (run_dir / name).unlink(missing_ok=True)
     status = read_status(run_dir) if (run_dir / "status.json").exists() else {}
     keep = {k: status[k] for k in ("time_step_s", "stable_time_step_s", "dump_every",
