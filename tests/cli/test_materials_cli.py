@@ -13,7 +13,7 @@ def test_list_and_show(db_path):
     assert r.exit_code == 0, r.stderr
     out = json.loads(r.stdout)
     assert out["count"] == 19 and out["database"].endswith(str(db_path))
-    assert out["schema_version"] == 3
+    assert out["schema_version"] == 4
     r = run("materials", "list", "--rock-type", "granite", "--top-size-mm", 11.2, "--json")
     assert [x["site"] for x in json.loads(r.stdout)["rocks"]] == ["Tierp", "Gävle", "Gävle"]
     r = run("materials", "list")

@@ -139,6 +139,8 @@ class CalibrateRequest(BaseModel):
 
 def calibration_result(site: Any, val: Any) -> dict[str, Any]:
     """A fitted site as the page shows it: parameters, validation and curves per cut."""
+    from vsikit.vsi.energy_id import source_id
+
     cal = val.calibrator
     res = cal.result_
     curves = [{"label": c.label, "tip_speed_m_s": c.tip_speed_m_s,
@@ -149,6 +151,7 @@ def calibration_result(site: Any, val: Any) -> dict[str, Any]:
     return dict(to_jsonable({
         "site": site.name, "rock_type": site.rock_type, "synthetic": site.synthetic,
         "energy_source": cal.energy_source.describe(), "seed": cal.seed,
+        "energy_source_id": source_id(cal.energy_source).text,
         "train_tip_speeds_m_s": list(val.train_speeds_m_s), "params": cal.params_.as_dict(),
         "stderr": cal.stderr_, "flags": list(res.flags),
         "determination": {k: d.as_dict() for k, d in res.determination.items()},
@@ -208,6 +211,7 @@ def save(ctx: Ctx, req: SaveRequest) -> dict[str, Any]:
                      provenance="calibrated", data_source=r["site_file"],
                      fit_rms_pct=r["rms_total_pct"],
                      energy_convention=p.get("energy_convention", DEFAULT_CONVENTION),
+                     energy_source=r.get("energy_source_id", "unknown"),
                      flags=tuple(r.get("flags", ())), uncertainty=r.get("uncertainty"),
                      notes=("SYNTHETIC data; " if r["synthetic"] else "") + "trained on "
                      + ", ".join(f"{v:g}" for v in r["train_tip_speeds_m_s"]) + " m/s in the "

@@ -39,6 +39,11 @@ class RockParameters:
         The calibration's parameter uncertainty, if known (for prediction bands).
     top_size_mm:
         Top size (mm) of the feeds the values were obtained on, if known.
+    energy_source:
+        Identifier of the energy source the values were calibrated under
+        (:mod:`vsikit.vsi.energy_id`, e.g. ``"default"``), as a database rock carries it;
+        ``None`` for values given by hand (never checked). ``VSICrusher`` warns when its
+        energy source does not match.
 
     Examples
     --------
@@ -55,6 +60,7 @@ class RockParameters:
     convention: str = DEFAULT_CONVENTION
     uncertainty: ParameterUncertainty | None = field(default=None, compare=False, repr=False)
     top_size_mm: float | None = field(default=None, compare=False)
+    energy_source: str | None = field(default=None, compare=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "convention", get_convention(self.convention).name)

@@ -31,7 +31,7 @@ from __future__ import annotations
 
 import re
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -182,11 +182,14 @@ def _table3_source_rows(site: Any) -> tuple[str, ...]:
 
 
 def site_prior(site: Any, db: str | None = None, strength: float = 1.0,
-               record_name: str | None = None) -> Prior:
+               record_name: str | None = None, energy_source: Any = None) -> Prior:
     """The prior ``vsikit calibrate`` and the demo use for ``site``'s rock type.
 
-    From the material database's unflagged rocks of the site's rock type, leaving out
-    (so that a fit never meets itself or its own answer):
+    From the material database's unflagged rocks calibrated under the same energy source
+    as this calibration (``energy_source``, an energy source object; ``None`` is the
+    default; :mod:`vsikit.vsi.energy_id`: a ``legacy`` rock counts for the default, an
+    ``unknown`` one for none), of the site's rock type for the centre and of every type
+    for the pooled spread, leaving out (so that a fit never meets itself or its own answer):
 
     * every record of the same site (``record.site == site.name``), e.g. an earlier
       ``vsikit calibrate --save`` of this site, and the record named ``record_name``
@@ -194,10 +197,15 @@ def site_prior(site: Any, db: str | None = None, strength: float = 1.0,
     * for a synthetic site, the Table 3 row its cuts were generated from (named in its
       notes), so the prior centre is not the true answer.
 
-    Falls back to Table 3 (with the same exclusions) when no rock is left.
+    Falls back to Table 3 (with the same exclusions) when no rock is left; Table 3 is
+    read under the default source, and the prior's label says so when the calibration
+    uses another one.
     """
     from vsikit.materials import MaterialDatabase
     from vsikit.vsi.crusher import in_default_convention
+    from vsikit.vsi.energy_id import DEFAULT_SOURCE_ID, source_id
+
+    used = DEFAULT_SOURCE_ID if energy_source is None else source_id(energy_source)
 
     rock_type = str(site.rock_type)
     name = record_name or f"{rock_type.capitalize()}, {site.name} (calibrated)"
@@ -208,14 +216,21 @@ def site_prior(site: Any, db: str | None = None, strength: float = 1.0,
         return rec_name.lower() not in skip_names and (rec_site or "").strip().lower() != site_key
 
     with MaterialDatabase.open(db) as mdb:
-        recs = [r for r in mdb.list() if not r.excluded_from_bands and keep(r.name, r.site)]
+        recs = [r for r in mdb.list() if not r.excluded_from_bands and keep(r.name, r.site)
+                and r.source_id.accepts(used)]
         url = mdb.url
     if not recs:
-        return table3_prior(rock_type, strength, exclude=tuple(skip_names))
+        prior = table3_prior(rock_type, strength, exclude=tuple(skip_names))
+        if used.kind != "default":
+            prior = replace(prior, label=f"{prior.label} (read under the default energy "
+                                         f"source: no rock of {url} was calibrated under "
+                                         f"{used.text})")
+        return prior
     every = [in_default_convention(r.params)[0] for r in recs]
     same = [p for r, p in zip(recs, every, strict=True)
             if r.rock_type.lower() == rock_type.strip().lower()]
     label = (f"{len(same)} {rock_type} rocks of {url}" if same else f"every rock of {url}")
+    label += f" calibrated under energy source {used.text}"
     groups = _by_type([(r.rock_type, p) for r, p in zip(recs, every, strict=True)])
     return Prior.from_rocks(same, every, strength=strength, groups=groups,
                             label=f"{label}, leaving out this site's own records"

@@ -18,8 +18,12 @@ Trains on the lowest and highest tip speeds (or --train), predicts every cut wit
 90 % band, and prints measured against predicted P20/P50/P80. The fit is a MAP estimate
 with the prior of the site's rock type from the material database (--no-prior for plain
 least squares). The site file is TOML (see docs/calibration.md). --save stores the fitted
-rock in the material database; it refuses a fit with a parameter at a bound or a
-relative standard error above 100 % unless --force (then the record is flagged).
+rock in the material database with the energy source it was fitted under (default,
+variant:friction=...,bed_angle_deg=..., or table:statistic=...,sha256=...,file=...): a
+later prediction with another energy source is refused unless --allow-energy-mismatch,
+and the prior uses only the database's rocks of the same energy source. --save refuses a
+fit with a parameter at a bound or a relative standard error above 100 % unless --force
+(then the record is flagged).
 
 Examples:
 
@@ -96,7 +100,8 @@ def calibrate(
         if vary:
             kw["vary"] = [v.strip() for v in vary.split(",") if v.strip()]
         use_seed = seed if seed is not None else (site.seed if site.seed is not None else 0)
-        prior = None if no_prior else site_prior(site, db, prior_strength, record_name=name)
+        prior = None if no_prior else site_prior(site, db, prior_strength, record_name=name,
+                                                 energy_source=source)
         cal = Calibrator(seed=use_seed, energy_source=source, prior=prior,
                          appearance=appearance, **kw)
         speeds = train if train else site.train_tip_speeds_m_s
@@ -154,6 +159,7 @@ def calibrate(
 def _save(site: Any, cal: Any, val: Any, name: str | None, replace: bool, db: str | None,
           data_source: str) -> dict[str, Any]:
     from vsikit.materials import MaterialDatabase, RockRecord
+    from vsikit.vsi.energy_id import source_id
 
     p = cal.params_
     flags = cal.result_.flags
@@ -163,14 +169,16 @@ def _save(site: Any, cal: Any, val: Any, name: str | None, replace: bool, db: st
         top_size_mm=site.nominal_top_size_mm, feed_source=site.feed_source,
         f_mat=p.f_mat, e0_min=p.e0_min, alpha=p.alpha, beta=p.beta, provenance="calibrated",
         data_source=data_source, fit_rms_pct=cal.result_.rms_total_pct,
-        energy_convention=p.convention, flags=flags, uncertainty=p.uncertainty,
+        energy_convention=p.convention, energy_source=source_id(cal.energy_source),
+        flags=flags, uncertainty=p.uncertainty,
         notes=(("SYNTHETIC data; " if site.synthetic else "") +
                f"trained on {', '.join(f'{v:g}' for v in val.train_speeds_m_s)} m/s; "
                f"energy: {cal.energy_source.describe()}; seed {cal.seed}"))
     with MaterialDatabase.open(db) as mdb:
         rock_id = mdb.add(rec, replace=replace)
         url = mdb.url
-    return {"id": rock_id, "name": rec.name, "db": url, "flags": list(flags)}
+    return {"id": rock_id, "name": rec.name, "db": url, "flags": list(flags),
+            "energy_source": rec.energy_source}
 
 
 def _format(o: dict[str, Any]) -> str:
@@ -224,7 +232,8 @@ def _format(o: dict[str, Any]) -> str:
     if "saved" in o:
         flagged = f" flagged {', '.join(o['saved']['flags'])}" if o["saved"]["flags"] else ""
         lines.append(f"saved as #{o['saved']['id']} '{o['saved']['name']}' in "
-                     f"{o['saved']['db']}{flagged}")
+                     f"{o['saved']['db']}{flagged}, energy source "
+                     f"{o['saved']['energy_source']}")
     return "\n".join(lines)
 
 

@@ -9,10 +9,12 @@ import typer
 
 from vsikit.cli.common import check_options, emit_json, parse_sieves, plot_path, user_errors
 from vsikit.cli.energy_options import (
+    AllowMismatchOpt,
     DemKindsOpt,
     DemStatisticOpt,
     DemThresholdOpt,
     build_energy_source,
+    check_rock_energy,
     later_impact_ratio,
 )
 from vsikit.cli.options import DEFAULT_BETA_CLI, alias, required, typed_name
@@ -43,7 +45,11 @@ The rotor speed is --tip-speed-m-s or --rpm; repeat either to predict at several
 speeds in one call (one product column per speed; --plot overlays them).
 
 --material takes one rock of the material database; --rock-type predicts with every rock \
-of that type and prints the central curve and min-max band.
+of that type and prints the central curve and min-max band. A database rock stores the \
+energy source it was calibrated under (`vsikit materials show`); predicting it with \
+another one is refused (exit 2, naming both) unless --allow-energy-mismatch, which \
+predicts and prints a warning line naming both; --rock-type leaves such rocks out of \
+the band (with a warning) unless --allow-energy-mismatch.
 
 Examples:
 
@@ -64,12 +70,14 @@ Examples:
 
   vsikit predict --feed examples/feeds/feed_0_16.csv --rotor-radius-m 0.255 \\
       --tip-speed-m-s 60 --material "Granite, Källered (16 mm)" \\
-      --energy-table src/vsikit/data/dem_energy_table_r255.json
+      --energy-table src/vsikit/data/dem_energy_table_r255.json \\
+      --allow-energy-mismatch
 
   vsikit predict --feed examples/feeds/feed_0_16.csv --rotor-radius-m 0.255 \\
       --tip-speed-m-s 60 --material "Granite, Källered (16 mm)" \\
       --energy-table src/vsikit/data/dem_energy_table_r255.json \\
-      --dem-statistic spectrum --dem-threshold-j-kg 200 --impacts 2
+      --dem-statistic spectrum --dem-threshold-j-kg 200 --impacts 2 \\
+      --allow-energy-mismatch
 """
 
 RadiusOpt = Annotated[float | None, typer.Option("--rotor-radius-m", help="Rotor radius (m).")]
@@ -175,6 +183,7 @@ def predict(
     dem_statistic: DemStatisticOpt = None,
     dem_threshold_j_kg: DemThresholdOpt = None,
     dem_kinds: DemKindsOpt = None,
+    allow_energy_mismatch: AllowMismatchOpt = False,
     csv: Annotated[Path | None, typer.Option(
         "--csv", help="Write the sieve table (feed and product % passing) as CSV.")] = None,
     xlsx: Annotated[Path | None, typer.Option(
@@ -244,7 +253,8 @@ def predict(
                                  "one rock (--material or --f-mat/--e0-min/--alpha)",
                                  field="impacts")
             band = cm.band_prediction(read_psd(feed, grid).with_mass_flow(feed_rate), rock_type,
-                                      top_size, db, rotor_radius_m, speeds[0], source, impacts)
+                                      top_size, db, rotor_radius_m, speeds[0], source, impacts,
+                                      same_energy=not allow_energy_mismatch)
             band_out = cm.band_summary(band, rock_type, plot)
             if as_json:
                 emit_json(band_out)
@@ -265,6 +275,7 @@ def predict(
             rock = RockParameters(fmat, e0min, alpha, beta)
         source = build_energy_source(impact_energy, friction, bed_angle, energy_table,
                                      allow_extrapolation, *dem)
+        check_rock_energy(rock.energy_source, source, allow_energy_mismatch)
         feed_psd = read_psd(feed, grid)
         if feed_rate is not None:
             feed_psd = feed_psd.with_mass_flow(feed_rate)

@@ -60,12 +60,13 @@ def _table(records: list[RockRecord]) -> str:
     nw = max([34, *(len(r.name) for r in records)])
     tw = max([17, *(len(r.rock_type) for r in records)])
     lines = [f"{'id':>4}  {'name':<{nw}} {'type':<{tw}} {'top mm':>6} {'f_mat':>6} "
-             f"{'E0_min':>7} {'alpha':>5}  {'provenance':<10} {'rms %':>5}  flags"]
+             f"{'E0_min':>7} {'alpha':>5}  {'provenance':<10} {'rms %':>5}  "
+             f"{'flags':<10} energy source"]
     for r in records:
         lines.append(f"{r.id:>4}  {r.name:<{nw}} {r.rock_type:<{tw}} "
                      f"{_fmt(r.top_size_mm):>6} {r.f_mat:6.3g} {r.e0_min:7.4g} {r.alpha:5.3g}  "
                      f"{r.provenance:<10} {_fmt(r.fit_rms_pct, '.2f'):>5}  "
-                     f"{','.join(r.flags) or '-'}")
+                     f"{','.join(r.flags) or '-':<10} {r.energy_source}")
     return "\n".join(lines)
 
 
@@ -149,6 +150,11 @@ def add_cmd(
     fit_rms: Annotated[float | None, typer.Option(
         "--fit-rms-pct", help="Fit RMS of cumulative passing (%-points).")] = None,
     notes: Annotated[str, typer.Option("--notes", help="Free text.")] = "",
+    energy_source: Annotated[str, typer.Option(
+        "--energy-source", help="Energy source the values belong to: default, "
+                                "variant:friction=F,bed_angle_deg=A, table:statistic=S,"
+                                "sha256=H[,file=NAME], fixed:energy_j_kg=E, legacy or "
+                                "unknown (docs/materials.md).")] = "default",
     replace: Annotated[bool, typer.Option("--replace",
                                           help="Overwrite a record of the same name.")] = False,
     db: DbOption = None,
@@ -177,7 +183,8 @@ def add_cmd(
         rec = RockRecord(name=name, rock_type=rock_type, f_mat=fmat, e0_min=e0min, alpha=alpha,
                          beta=beta, site=site, location=location, top_size_mm=top_size,
                          feed_source=feed_source, provenance=provenance,
-                         data_source=data_source, fit_rms_pct=fit_rms, notes=notes)
+                         data_source=data_source, fit_rms_pct=fit_rms, notes=notes,
+                         energy_source=energy_source)
         with open_db(db) as mdb:
             rid = mdb.add(rec, replace=replace)
             stored = mdb.get(rid)
@@ -290,14 +297,15 @@ def material_parameters(material: str, db: str | None,
 
 def band_prediction(feed: PSD, rock_type: str, top_size_mm: float | None, db: str | None,
                     rotor_radius_m: float, tip_speed_m_s: float, energy_source: EnergySource,
-                    impacts: int) -> PredictionBand:
-    """The rock-type band of ``predict --rock-type``."""
+                    impacts: int, same_energy: bool = True) -> PredictionBand:
+    """The rock-type band of ``predict --rock-type`` (``same_energy``: only the rocks
+    calibrated under ``energy_source``; see :func:`vsikit.materials.rock_type_band`)."""
     from vsikit.materials import rock_type_band
 
     with open_db(db) as mdb:
         return rock_type_band(mdb, rock_type, feed, rotor_radius_m, tip_speed_m_s,
                               top_size_mm=top_size_mm, energy_source=energy_source,
-                              impacts=impacts)
+                              impacts=impacts, same_energy=same_energy)
 
 
 def band_summary(band: PredictionBand, rock_type: str, plot: Path | None) -> dict[str, Any]:

@@ -101,6 +101,9 @@ class EnergyTable:
         Sizes the table covers (m); by default each size stands for its root-2 sieve class.
     mode, threshold_j_kg, kinds:
         Which energies :meth:`class_energies` gives (see :meth:`using`).
+    source_file:
+        The file name the table was read from ("" if built in memory); named in the energy
+        source identifier a calibration stores (:mod:`vsikit.vsi.energy_id`).
     """
 
     tip_speeds_m_s: NDArray[np.float64]
@@ -114,6 +117,7 @@ class EnergyTable:
     mode: Mode = "largest"
     threshold_j_kg: float | None = None
     kinds: tuple[str, ...] = KINDS
+    source_file: str = field(default="", compare=False)
 
     def __post_init__(self) -> None:
         v = np.asarray(self.tip_speeds_m_s, dtype=float)
@@ -353,7 +357,8 @@ class EnergyTable:
         data, name = read_json(path)
         kw = table_kwargs(data, name)
         try:
-            return cls(**kw, allow_extrapolation=allow_extrapolation)
+            return cls(**kw, allow_extrapolation=allow_extrapolation,
+                       source_file=Path(path).name)
         except InputError as exc:
             raise InputError(exc.message, file=name, field=exc.field) from None
 

@@ -32,6 +32,7 @@ unless asked for:
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
@@ -43,6 +44,7 @@ from vsikit.errors import InputError
 from vsikit.materials.record import RockRecord
 from vsikit.psd import PSD
 from vsikit.vsi import EnergySource, VSICrusher
+from vsikit.vsi.crusher import EnergyMismatchWarning
 
 if TYPE_CHECKING:
     from vsikit.materials.database import MaterialDatabase
@@ -172,13 +174,19 @@ def predict_band(feed: PSD, records: Sequence[RockRecord], rotor_radius_m: float
 def rock_type_band(db: MaterialDatabase, rock_type: str, feed: PSD, rotor_radius_m: float,
                    tip_speed_m_s: float, *, top_size_mm: float | None = None,
                    size_tolerance: float | None = None, include_flagged: bool = False,
-                   **kwargs: Any) -> PredictionBand:
+                   same_energy: bool = True, **kwargs: Any) -> PredictionBand:
     """:func:`predict_band` with every record of ``rock_type`` (and near ``top_size_mm``).
 
     Records flagged ``duplicate``, ``non-breaking``, ``at-bound`` or ``poorly-determined``
-    are left out unless ``include_flagged``. No matching record raises
+    are left out unless ``include_flagged``. With ``same_energy`` (default) so are the
+    records calibrated under an energy source other than ``energy_source`` (the default
+    when not given; :mod:`vsikit.vsi.energy_id`), with an
+    :class:`~vsikit.vsi.crusher.EnergyMismatchWarning` naming them; ``same_energy=False``
+    keeps them (each then warns). No matching record raises
     :class:`~vsikit.errors.InputError` listing the known types.
     """
+    from vsikit.vsi.energy_id import DEFAULT_SOURCE_ID, source_id
+
     find_kw = {} if size_tolerance is None else {"size_tolerance": size_tolerance}
     records = [r for r in db.find(rock_type, top_size_mm, **find_kw)
                if include_flagged or not r.excluded_from_bands]
@@ -186,4 +194,20 @@ def rock_type_band(db: MaterialDatabase, rock_type: str, feed: PSD, rotor_radius
         near = f" with a top size near {top_size_mm:g} mm" if top_size_mm is not None else ""
         raise InputError(f"no rock of type {rock_type!r}{near} in {db.url}; known types: "
                          f"{', '.join(db.rock_types())}", field="rock_type")
+    if same_energy:
+        source = kwargs.get("energy_source")
+        used = DEFAULT_SOURCE_ID if source is None else source_id(source)
+        other = [r for r in records if not r.source_id.accepts(used)]
+        records = [r for r in records if r.source_id.accepts(used)]
+        if other and not records:
+            raise InputError(f"every {rock_type} rock was calibrated under another energy "
+                             f"source than {used.text}: " + ", ".join(
+                                 f"{r.name} ({r.energy_source})" for r in other)
+                             + "; predict with their energy options, or allow the mismatch "
+                             "(--allow-energy-mismatch)", field="rock_type")
+        if other:
+            warnings.warn(EnergyMismatchWarning(
+                f"left out {len(other)} {rock_type} rock(s) calibrated under another energy "
+                f"source than {used.text}: " + ", ".join(f"{r.name} ({r.energy_source})"
+                                                         for r in other)), stacklevel=2)
     return predict_band(feed, records, rotor_radius_m, tip_speed_m_s, **kwargs)

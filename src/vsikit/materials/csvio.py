@@ -3,7 +3,15 @@
 One record per row, header on row 1. Columns (only the first five are required):
 
 ``name, rock_type, f_mat, e0_min, alpha`` then ``site, location, top_size_mm, feed_source,
-beta1, beta2, beta3, beta4, provenance, data_source, fit_rms_pct, notes``.
+beta1, beta2, beta3, beta4, provenance, data_source, fit_rms_pct, notes, energy_convention,
+energy_source, flags``.
+
+``energy_source`` is the identifier of the energy source the values were calibrated under
+(:mod:`vsikit.vsi.energy_id`, e.g. ``default`` or ``table:statistic=mean,sha256=...``).
+A row without it (an older export, an empty cell) gets what the row implies
+(:func:`vsikit.vsi.energy_id.implied_source`): ``legacy`` for ``si-vtip2``, ``default``
+for published and estimated values and for calibrations whose notes name the default
+source, ``unknown`` for any other calibration.
 
 An export also writes ``id`` and ``created_at``; an import ignores ``id`` (the database
 numbers its rows) and keeps ``created_at`` when it is filled in (ISO 8601, UTC when no zone).
@@ -34,9 +42,11 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from vsikit.breakage import DEFAULT_BETA
+from vsikit.breakage.convention import DEFAULT_CONVENTION
 from vsikit.errors import InputError, read_text
 from vsikit.materials.record import RockRecord
 from vsikit.safe_csv import parse_number, plain_cell, write_csv
+from vsikit.vsi.energy_id import implied_source
 
 if TYPE_CHECKING:
     from vsikit.materials.database import MaterialDatabase
@@ -44,7 +54,7 @@ if TYPE_CHECKING:
 REQUIRED = ("name", "rock_type", "f_mat", "e0_min", "alpha")
 OPTIONAL = ("site", "location", "top_size_mm", "feed_source", "beta1", "beta2", "beta3",
             "beta4", "provenance", "data_source", "fit_rms_pct", "notes", "energy_convention",
-            "flags")
+            "energy_source", "flags")
 #: Column order of an export.
 EXPORT_COLUMNS = ("id", *REQUIRED, *OPTIONAL, "created_at")
 _NUMBERS = ("f_mat", "e0_min", "alpha", "top_size_mm", "beta1", "beta2", "beta3", "beta4",
@@ -90,9 +100,13 @@ def _record(row: dict[str, str], where: dict[str, Any], *,
             beta[i] = v
     kw: dict[str, Any] = {k: row[k] for k in ("name", "rock_type", "site", "location",
                                              "feed_source", "data_source", "notes") if k in row}
-    for key in ("provenance", "energy_convention", "flags"):
+    for key in ("provenance", "energy_convention", "energy_source", "flags"):
         if row.get(key, "").strip():
             kw[key] = row[key]
+    if "energy_source" not in kw:  # an older file, or an empty cell: what the row implies
+        kw["energy_source"] = implied_source(kw.get("provenance", "calibrated"),
+                                             kw.get("energy_convention", DEFAULT_CONVENTION),
+                                             kw.get("notes", ""))
     kw.update({k: nums.get(k) for k in ("f_mat", "e0_min", "alpha", "top_size_mm",
                                         "fit_rms_pct")})
     kw["beta"] = (beta[0], beta[1], beta[2], beta[3])

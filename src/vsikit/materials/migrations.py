@@ -17,6 +17,13 @@ version 3
     flags (``duplicate``, ``non-breaking``); every other row was calibrated with vsikit's
     earlier SI reading and frictionless energy and gets ``si-vtip2``, which predictions
     convert with a warning.
+version 4
+    adds ``energy_kind`` and ``energy_params`` (JSON): the energy source the parameters
+    were calibrated under (:mod:`vsikit.vsi.energy_id`). Rows get what
+    :func:`vsikit.vsi.energy_id.implied_source` gives: ``legacy`` for ``si-vtip2`` rows,
+    ``default`` for published and estimated rows and for calibrations whose notes name
+    the default source, ``unknown`` for every other calibration (its source was not
+    recorded: predictions with it warn, and calibration priors leave it out).
 
 :func:`ensure_schema` brings a database to :data:`~vsikit.materials.schema.CURRENT_VERSION`:
 an empty one is created at the current layout and seeded with the thesis's Table 3
@@ -27,11 +34,12 @@ advisory lock), and a failed step leaves the database as it was.
 Examples
 --------
 >>> [v for v, _, _ in MIGRATIONS]
-[2, 3]
+[2, 3, 4]
 """
 
 from __future__ import annotations
 
+import json
 from collections import Counter
 from collections.abc import Callable, Iterable
 from typing import Any
@@ -46,6 +54,7 @@ from vsikit.materials.engine import DatabaseError, run_write, safe_url
 from vsikit.materials.record import RockRecord
 from vsikit.materials.schema import CURRENT_VERSION, Base, RockRow, SchemaVersionRow, row_values
 from vsikit.materials.schema import utc_now as _now
+from vsikit.vsi.energy_id import implied_source
 
 #: Where the seeded rows come from.
 TABLE3_SOURCE = "Grunditz (2021) thesis, Table 3 (Paper C)"
@@ -146,10 +155,24 @@ def _to_v3(conn: Connection) -> None:
                 energy_convention=rec.energy_convention, flags=";".join(rec.flags)))
 
 
+def _to_v4(conn: Connection) -> None:
+    """Version 3 -> 4: the energy source each row's parameters were calibrated under."""
+    conn.execute(text("ALTER TABLE rocks ADD COLUMN energy_kind VARCHAR(20)"))
+    conn.execute(text("ALTER TABLE rocks ADD COLUMN energy_params TEXT"))
+    rows = conn.execute(select(RockRow.id, RockRow.provenance, RockRow.energy_convention,
+                               RockRow.notes)).all()
+    for r in rows:
+        sid = implied_source(r.provenance or "", r.energy_convention or LEGACY_CONVENTION,
+                             r.notes or "")
+        conn.execute(update(RockRow).where(RockRow.id == r.id).values(
+            energy_kind=sid.kind, energy_params=json.dumps(dict(sid.params))))
+
+
 #: Ordered upgrade steps: (version reached, description, step).
 MIGRATIONS: list[tuple[int, str, Callable[[Connection], None]]] = [
     (2, "record names, location, appearance beta, data source, fit quality, notes", _to_v2),
     (3, "energy convention of the parameters and flags", _to_v3),
+    (4, "energy source the parameters were calibrated under", _to_v4),
 ]
 
 

@@ -12,6 +12,7 @@ from vsikit.breakage import DEFAULT_BETA, RockParameters
 from vsikit.breakage.convention import DEFAULT_CONVENTION, get_convention
 from vsikit.breakage.uncertainty import ParameterUncertainty
 from vsikit.errors import InputError
+from vsikit.vsi.energy_id import EnergySourceId
 
 #: Where a record's values come from: a publication, a calibration on belt cuts, or a guess.
 PROVENANCES = ("published", "calibrated", "estimated")
@@ -55,6 +56,12 @@ class RockRecord:
         Free text.
     energy_convention:
         The energy convention the parameters belong to (:mod:`vsikit.breakage.convention`).
+    energy_source:
+        Identifier of the energy source the parameters were calibrated under
+        (:mod:`vsikit.vsi.energy_id`: ``default``, ``variant:...``, ``table:...``,
+        ``fixed:...``, ``legacy``, ``unknown``); an :class:`EnergySourceId` is accepted too.
+        A prediction with another source is refused or warned about; a calibration's prior
+        uses only rocks of its own source.
     flags:
         Short lower-case tokens marking doubts (``duplicate``, ``non-breaking``,
         ``at-bound``, ``poorly-determined``); see :data:`EXCLUDING_FLAGS`.
@@ -92,6 +99,7 @@ estimated, got 'guessed'
     fit_rms_pct: float | None = None
     notes: str = ""
     energy_convention: str = DEFAULT_CONVENTION
+    energy_source: str = "default"
     flags: tuple[str, ...] = ()
     uncertainty: ParameterUncertainty | None = field(default=None, compare=False)
     id: int | None = None
@@ -140,6 +148,7 @@ estimated, got 'guessed'
         object.__setattr__(self, "provenance", prov)
         object.__setattr__(self, "energy_convention",
                            get_convention(self.energy_convention).name)
+        object.__setattr__(self, "energy_source", EnergySourceId.parse(self.energy_source).text)
         flags = self.flags
         if isinstance(flags, str):
             flags = tuple(f for f in flags.replace(",", ";").split(";"))
@@ -159,11 +168,16 @@ estimated, got 'guessed'
         return any(f in EXCLUDING_FLAGS for f in self.flags)
 
     @property
+    def source_id(self) -> EnergySourceId:
+        """The energy source the parameters were calibrated under, as data."""
+        return EnergySourceId.parse(self.energy_source)
+
+    @property
     def params(self) -> RockParameters:
         """The breakage parameters, named after the record, for :class:`~vsikit.vsi.VSICrusher`."""
         return RockParameters(self.f_mat, self.e0_min, self.alpha, self.beta, name=self.name,
                               convention=self.energy_convention, uncertainty=self.uncertainty,
-                              top_size_mm=self.top_size_mm)
+                              top_size_mm=self.top_size_mm, energy_source=self.energy_source)
 
     @property
     def label(self) -> str:
@@ -183,6 +197,7 @@ estimated, got 'guessed'
             "alpha": self.alpha, "beta": list(self.beta), "provenance": self.provenance,
             "data_source": self.data_source, "fit_rms_pct": self.fit_rms_pct,
             "notes": self.notes, "energy_convention": self.energy_convention,
+            "energy_source": self.energy_source,
             "flags": list(self.flags),
             "uncertainty": self.uncertainty.as_dict() if self.uncertainty else None,
             "created_at": self.created_at.isoformat() if self.created_at else None,

@@ -1,6 +1,6 @@
 """ORM tables of the material database (schema version :data:`CURRENT_VERSION`).
 
-The tables, as of schema version 3:
+The tables, as of schema version 4:
 
 ``rocks``
     one row per rock record (:class:`vsikit.materials.RockRecord`), ``name`` unique;
@@ -27,9 +27,10 @@ from sqlalchemy.orm import DeclarativeBase, Mapped, mapped_column
 
 from vsikit.breakage.convention import LEGACY_CONVENTION
 from vsikit.materials.record import RockRecord
+from vsikit.vsi.energy_id import EnergySourceId
 
 #: The schema version this vsikit writes and reads.
-CURRENT_VERSION = 3
+CURRENT_VERSION = 4
 
 
 class Base(DeclarativeBase):
@@ -67,6 +68,8 @@ class RockRow(Base):
     energy_convention: Mapped[str | None] = mapped_column(String(40), nullable=True)
     flags: Mapped[str | None] = mapped_column(Text, default="")
     uncertainty: Mapped[str | None] = mapped_column(Text, nullable=True)
+    energy_kind: Mapped[str | None] = mapped_column(String(20), nullable=True)
+    energy_params: Mapped[str | None] = mapped_column(Text, nullable=True)
 
 
 class SchemaVersionRow(Base):
@@ -102,7 +105,9 @@ def row_values(rec: RockRecord, created_at: datetime | None = None) -> dict[str,
             "provenance": rec.provenance, "created_at": when, "data_source": rec.data_source,
             "fit_rms_pct": rec.fit_rms_pct, "notes": rec.notes,
             "energy_convention": rec.energy_convention, "flags": ";".join(rec.flags),
-            "uncertainty": json.dumps(rec.uncertainty.as_dict()) if rec.uncertainty else None}
+            "uncertainty": json.dumps(rec.uncertainty.as_dict()) if rec.uncertainty else None,
+            "energy_kind": rec.source_id.kind,
+            "energy_params": json.dumps(dict(rec.source_id.params))}
 
 
 def to_record(row: RockRow) -> RockRecord:
@@ -117,4 +122,18 @@ def to_record(row: RockRow) -> RockRecord:
         fit_rms_pct=row.fit_rms_pct, notes=row.notes or "",
         energy_convention=row.energy_convention or LEGACY_CONVENTION,
         flags=tuple(f for f in (row.flags or "").split(";") if f),
-        uncertainty=json.loads(row.uncertainty) if row.uncertainty else None)
+        uncertainty=json.loads(row.uncertainty) if row.uncertainty else None,
+        energy_source=stored_source(row.energy_kind, row.energy_params))
+
+
+def stored_source(kind: str | None, params: str | None) -> EnergySourceId:
+    """The energy source of the columns ``energy_kind`` and ``energy_params`` (JSON object
+    of text values); a row without a kind is ``unknown``.
+
+    >>> stored_source("table", '{"statistic": "mean", "sha256": "ab"}').text
+    'table:statistic=mean,sha256=ab'
+    """
+    if not kind:
+        return EnergySourceId("unknown")
+    return EnergySourceId(kind, tuple((str(k), str(v))
+                                      for k, v in json.loads(params or "{}").items()))

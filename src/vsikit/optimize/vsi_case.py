@@ -116,7 +116,8 @@ def _rock(table: dict[str, Any], base: Path, file: str, seed: int) -> RockParame
             e0_min=_get(table, "e0_min", file, "rock", required=True),
             alpha=_get(table, "alpha", file, "rock", required=True),
             beta=tuple(float(b) for b in beta),  # type: ignore[arg-type]
-            name=str(table.get("name", table.get("material", ""))))
+            name=str(table.get("name", table.get("material", ""))),
+            energy_source=table.get("energy_source"))
     except InputError as exc:
         raise InputError(exc.message, file=file, field=exc.field) from None
     except (TypeError, ValueError):
@@ -133,7 +134,23 @@ def _material(name: str, file: str) -> dict[str, Any]:
     except InputError as exc:
         raise InputError(exc.message, file=file, field="rock.material") from None
     return {"f_mat": rock.f_mat, "e0_min": rock.e0_min, "alpha": rock.alpha,
-            "beta": tuple(rock.beta)}
+            "beta": tuple(rock.beta), "energy_source": rock.energy_source}
+
+
+def _check_energy(rock: RockParameters, source: AnalyticEnergy, allow: Any, file: str) -> None:
+    """Refuse a database rock calibrated under another energy source than the case's
+    (``[vsi]`` friction and bed angle), unless ``[rock] allow_energy_mismatch = true``
+    (then the crusher warns, naming both)."""
+    from vsikit.vsi.energy_id import mismatch
+
+    if not isinstance(allow, bool):
+        raise InputError(f"must be true or false, got {allow!r}", file=file,
+                         field="rock.allow_energy_mismatch")
+    msg = mismatch(rock.energy_source, source)
+    if msg is not None and not allow:
+        raise InputError(f"{msg}; set [vsi] friction and bed_angle_deg as calibrated, or "
+                         "allow_energy_mismatch = true in [rock]", file=file,
+                         field="rock.material")
 
 
 #: The keys each table of a case file knows (anything else is refused as a typo).
@@ -143,7 +160,8 @@ CASE_KEYS = {
             "max_motor_power_kw", "feed", "feed_rate_tph", "max_feed_rate_tph", "impacts",
             "drive_efficiency", "no_load_power_kw", "friction", "bed_angle_deg",
             "cascade_pct", "mode"),
-    "rock": ("name", "material", "f_mat", "e0_min", "alpha", "beta", "site"),
+    "rock": ("name", "material", "f_mat", "e0_min", "alpha", "beta", "site",
+             "allow_energy_mismatch"),
     "product": ("screen_mm",),
 }
 
@@ -170,6 +188,8 @@ def vsi_case_from_dict(data: dict[str, Any], file: str = "<case>", base: Path | 
     kin = ExitKinematics(friction=_get(v, "friction", file, "vsi", REFERENCE_FRICTION),
                          bed_angle_deg=_get(v, "bed_angle_deg", file, "vsi",
                                             REFERENCE_BED_ANGLE_DEG))
+    _check_energy(rock, AnalyticEnergy(kin), data.get("rock", {}).get("allow_energy_mismatch",
+                                                                      False), file)
     try:
         crusher = VSICrusher(
             rotor_radius_m=_get(v, "rotor_radius_m", file, "vsi", required=True),

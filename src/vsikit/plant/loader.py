@@ -178,8 +178,10 @@ def _unit_from_table(name: str, table: dict[str, Any], base: Path, file: str | N
     if kind in ("product", "stockpile") and "spec" in params:
         params["spec"] = _spec(name, params["spec"], file)
     rock_keys = ("f_mat", "e0_min", "alpha")
+    allow = params.pop("allow_energy_mismatch", False) if kind == "vsi" else False
     if kind == "vsi" and "material" in params and any(k not in params for k in rock_keys):
         looked_up = _material_params(name, str(params["material"]), file)
+        _check_energy(name, params, looked_up.pop("energy_source"), allow, file)
         params.update({k: v for k, v in looked_up.items() if k not in params})
     if kind == "vsi" and "beta" in params:
         params["beta"] = tuple(float(b) for b in params["beta"])
@@ -233,4 +235,36 @@ def _material_params(name: str, material: str, file: str | None) -> dict[str, An
     except InputError as exc:
         raise InputError(exc.message, file=file, field=f"{name}.material") from None
     return {"f_mat": rock.f_mat, "e0_min": rock.e0_min, "alpha": rock.alpha,
-            "beta": tuple(rock.beta)}
+            "beta": tuple(rock.beta), "energy_source": rock.energy_source}
+
+
+def _check_energy(name: str, params: dict[str, Any], rock_source: str | None, allow: Any,
+                  file: str | None) -> None:
+    """Refuse a database rock calibrated under another energy source than the VSI unit's
+    (its ``friction``, ``bed_angle_deg`` or ``impact_energy_j_kg``), unless the unit sets
+    ``allow_energy_mismatch = true``; then warn, naming both."""
+    import warnings
+
+    from vsikit.vsi.crusher import EnergyMismatchWarning
+    from vsikit.vsi.energy import AnalyticEnergy, FixedEnergy
+    from vsikit.vsi.energy_id import mismatch
+    from vsikit.vsi.kinematics import ExitKinematics
+
+    if not isinstance(allow, bool):
+        raise InputError(f"must be true or false, got {allow!r}", file=file,
+                         field=f"{name}.allow_energy_mismatch")
+    try:
+        energy = params.get("impact_energy_j_kg")
+        source = FixedEnergy(float(energy)) if energy is not None else AnalyticEnergy(
+            ExitKinematics(**{k: float(params[k]) for k in ("friction", "bed_angle_deg")
+                              if k in params}))
+    except (InputError, TypeError, ValueError):
+        return  # the unit's own checks name the bad value
+    msg = mismatch(rock_source, source)
+    if msg is None:
+        return
+    if not allow:
+        raise InputError(f"{msg}; set the unit's friction/bed_angle_deg as calibrated, or "
+                         "allow_energy_mismatch = true", file=file, field=f"{name}.material")
+    warnings.warn(EnergyMismatchWarning(f"{name}: {params.get('material')}: {msg}"),
+                  stacklevel=2)

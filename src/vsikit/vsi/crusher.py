@@ -21,6 +21,7 @@ from vsikit.errors import InputError, check_positive
 from vsikit.psd.distribution import PSD
 from vsikit.psd.grid import SizeGrid
 from vsikit.vsi.energy import AnalyticEnergy, EnergySource
+from vsikit.vsi.energy_id import mismatch as energy_mismatch
 from vsikit.vsi.kinematics import ExitKinematics
 
 #: Default drive efficiency (motor, belts, bearings): electrical power in = rotor work / 0.9.
@@ -77,6 +78,11 @@ def in_default_convention(rock: RockParameters) -> tuple[RockParameters, str | N
     return new, msg
 
 
+class EnergyMismatchWarning(UserWarning):
+    """A stored rock is used with an energy source other than the one it was calibrated
+    under (:func:`vsikit.vsi.energy_id.mismatch`)."""
+
+
 @lru_cache(maxsize=64)
 def _cached_b(grid: SizeGrid, appearance: Any) -> NDArray[np.float64]:
     return breakage_matrix(grid, appearance)
@@ -95,7 +101,9 @@ class VSICrusher:
     rock:
         The rock's breakage parameters (f_mat, E0_min, alpha, beta). A rock of the legacy
         energy convention is converted to the default one with a warning
-        (:func:`in_default_convention`).
+        (:func:`in_default_convention`). A rock that names the energy source it was
+        calibrated under (``rock.energy_source``) and meets another one here gives an
+        :class:`EnergyMismatchWarning` naming both.
     energy_source:
         Where impact energies come from (analytic exit energy by default).
     appearance:
@@ -147,6 +155,11 @@ class VSICrusher:
         if not 0.0 < self.drive_efficiency <= 1.0:
             raise InputError("must lie in (0, 1]", field="drive_efficiency")
         check_positive(self.no_load_power_kw, "no_load_power_kw", allow_zero=True)
+        mismatch = energy_mismatch(self.rock.energy_source, self.energy_source)
+        if mismatch is not None:
+            warnings.warn(EnergyMismatchWarning(
+                f"{self.rock.name or 'rock'}: {mismatch}; its product is not what its "
+                "calibration predicts"), stacklevel=3)
         rock, msg = in_default_convention(self.rock)
         if msg is not None:
             warnings.warn(msg, UserWarning, stacklevel=3)
