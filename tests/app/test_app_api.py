@@ -113,7 +113,7 @@ def test_predict_with_database_material_and_fixed_energy(client: TestClient) -> 
     db = str(client.app.state.ctx.db_url)  # type: ignore[attr-defined]
     ref = cli_json("predict", "--feed", str(REPO / "examples/feeds/feed_0_16.csv"),
                    "--rotor-radius-m", "0.255", "--tip-speed-m-s", "70", "--material", name,
-                   "--db", db, "--impact-energy-j-kg", "1500")
+                   "--db", db, "--impact-energy-j-kg", "1500", "--allow-energy-mismatch")
     assert_close(r.json(), ref)
 
 

@@ -169,7 +169,7 @@ def _save(site: Any, cal: Any, val: Any, name: str | None, replace: bool, db: st
         top_size_mm=site.nominal_top_size_mm, feed_source=site.feed_source,
         f_mat=p.f_mat, e0_min=p.e0_min, alpha=p.alpha, beta=p.beta, provenance="calibrated",
         data_source=data_source, fit_rms_pct=cal.result_.rms_total_pct,
-        energy_convention=p.convention, energy_source=source_id(cal.energy_source),
+        energy_convention=p.convention, energy_source=source_id(cal.energy_source).text,
         flags=flags, uncertainty=p.uncertainty,
         notes=(("SYNTHETIC data; " if site.synthetic else "") +
                f"trained on {', '.join(f'{v:g}' for v in val.train_speeds_m_s)} m/s; "

@@ -106,7 +106,7 @@ def _record(row: dict[str, str], where: dict[str, Any], *,
     if "energy_source" not in kw:  # an older file, or an empty cell: what the row implies
         kw["energy_source"] = implied_source(kw.get("provenance", "calibrated"),
                                              kw.get("energy_convention", DEFAULT_CONVENTION),
-                                             kw.get("notes", ""))
+                                             kw.get("notes", "")).text
     kw.update({k: nums.get(k) for k in ("f_mat", "e0_min", "alpha", "top_size_mm",
                                         "fit_rms_pct")})
     kw["beta"] = (beta[0], beta[1], beta[2], beta[3])

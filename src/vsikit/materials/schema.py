@@ -123,7 +123,7 @@ def to_record(row: RockRow) -> RockRecord:
         energy_convention=row.energy_convention or LEGACY_CONVENTION,
         flags=tuple(f for f in (row.flags or "").split(";") if f),
         uncertainty=json.loads(row.uncertainty) if row.uncertainty else None,
-        energy_source=stored_source(row.energy_kind, row.energy_params))
+        energy_source=stored_source(row.energy_kind, row.energy_params).text)
 
 
 def stored_source(kind: str | None, params: str | None) -> EnergySourceId:

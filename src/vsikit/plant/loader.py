@@ -255,9 +255,10 @@ def _check_energy(name: str, params: dict[str, Any], rock_source: str | None, al
                          field=f"{name}.allow_energy_mismatch")
     try:
         energy = params.get("impact_energy_j_kg")
-        source = FixedEnergy(float(energy)) if energy is not None else AnalyticEnergy(
-            ExitKinematics(**{k: float(params[k]) for k in ("friction", "bed_angle_deg")
-                              if k in params}))
+        given: dict[str, Any] = {k: float(params[k]) for k in ("friction", "bed_angle_deg")
+                                 if k in params}
+        source: Any = FixedEnergy(float(energy)) if energy is not None else AnalyticEnergy(
+            ExitKinematics(**given))
     except (InputError, TypeError, ValueError):
         return  # the unit's own checks name the bad value
     msg = mismatch(rock_source, source)
