@@ -16,13 +16,14 @@ The engine part runs examples/dem/tiny_ci.toml at 1x and 10x its particles and f
 (b) and (c) run ``--repeats`` times (default 3), one after the other, and the repeat with
 the median (c)/(b) is shown in detail beside every repeat's ratio: on a shared machine one
 run's CPU-seconds drift by 10 % or more. It prints particle-steps per CPU-second (engine
-processes, parser workers and this process) and the wall time of each, (c)/(b) (target >= 0.8x) and (c)/(a), and the parser's share two
-ways: its CPU over the engine's (the runner's other work, polling, checkpoints and the
-final merge, apart), and its wall time not overlapped with the engine over the engine's
-wall time (target < 10 % at 10x). With ``--ranks 1 2`` it also runs (a) on 2 ranks
-for the parallel efficiency. The synthetic stream (300 wall and 300 pair contacts per dump,
-a tenth renewed each dump) gives the parser's throughput and whether its peak memory grows
-with the stream's length. Skips the engine part, with a message, when LIGGGHTS is missing.
+processes, parser workers and this process) and the wall time of each, (c)/(b) (target >=
+0.8x) and (c)/(a), and the parser's share two ways: its CPU over the engine's (the runner's
+other work, polling, checkpoints and the final merge, apart), and its wall time not
+overlapped with the engine over the engine's wall time (target < 10 % at 10x). With
+``--ranks 1 2`` it also runs (a) on 2 ranks for the parallel efficiency. The synthetic
+stream (300 wall and 300 pair contacts per dump, a tenth renewed each dump) gives the
+parser's throughput and whether its peak memory grows with the stream's length.
+Skips the engine part, with a message, when LIGGGHTS is missing.
 """
 
 from __future__ import annotations

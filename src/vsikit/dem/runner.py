@@ -27,7 +27,6 @@ import shutil
 import signal
 import time
 from collections.abc import Callable
-from dataclasses import asdict, dataclass
 from pathlib import Path
 
 from vsikit.dem import checkpoints as cps
@@ -42,6 +41,7 @@ from vsikit.dem.limits import MAX_RANKS
 from vsikit.dem.lock import RunLock
 from vsikit.dem.process import Interrupted, SignalGuard
 from vsikit.dem.run_folder import build_run, clean_run, load_run
+from vsikit.dem.run_outcome import Progress, RunResult
 from vsikit.dem.script import segment_ends, segment_folder, segments_script
 from vsikit.dem.segment_engine import SCRIPT, SegmentEngine
 from vsikit.errors import InputError, VsikitError
@@ -50,67 +50,6 @@ __all__ = ["ParserFailedError", "Progress", "RunResult", "build_run", "load_run"
            "run_case"]
 
 _FEED_ENDED = "'start' step can not be before current step"
-
-
-@dataclass(frozen=True)
-class Progress:
-    """One progress report: steps done, simulated time (s), particles, wall time and ETA (s)."""
-
-    step: int
-    n_steps: int
-    time_s: float
-    total_s: float
-    particles: int
-    wall_s: float
-    eta_s: float
-
-    def line(self) -> str:
-        """Human-readable one-liner."""
-        return (f"t = {self.time_s * 1000:.1f} / {self.total_s * 1000:.1f} ms, "
-                f"{self.particles} particles, wall {self.wall_s:.0f} s, ETA "
-                + (f"{self.eta_s:.0f} s" if self.eta_s == self.eta_s else "?"))
-
-
-def _write_status(run_dir: Path, update: dict) -> None:
-    write_status(run_dir, update)
-
-
-@dataclass(frozen=True)
-class RunResult:
-    """Outcome of :func:`run_case`; ``n_events`` and ``n_dumps`` count the whole run, all
-    calls together.
-
-    ``status`` is ``complete``, ``interrupted`` (a wall-clock limit or a signal, named in
-    ``signal``) or ``already complete`` (the folder was finished before: left untouched).
-    ``steps`` is the last step whose events are committed; ``resumed_from_step`` the
-    checkpoint this call started from (None: from the start). Times of this call (s):
-    ``wall_s`` in all, ``parse_s`` parsing, ``engine_s`` with the engine running and
-    ``parse_alone_s`` parsing while no engine ran (the parser's wall time that the engine
-    did not hide); ``parse_cpu_s``: CPU seconds of parsing in the runner's own process.
-    """
-
-    status: str
-    steps: int
-    n_events: int
-    n_dumps: int
-    wall_s: float
-    parse_s: float
-    resumed_from_step: int | None
-    signal: str | None = None
-    engine_s: float = 0.0
-    parse_alone_s: float = 0.0
-    parse_cpu_s: float = 0.0
-
-    def as_dict(self) -> dict:
-        """Plain dict for JSON."""
-        return asdict(self)
-
-    @property
-    def exit_code(self) -> int:
-        """0, or the shell's code for the signal that stopped the run (128 + number)."""
-        if self.signal is None:
-            return 0
-        return 128 + int(signal.Signals[self.signal])
 
 
 class _WallLimit(Exception):
@@ -226,7 +165,7 @@ class _Run:
         if state:
             self.parser.restore(state)
         resumed = cp.step or None
-        _write_status(run_dir, {"status": "running", "n_ranks": self.n_ranks,
+        write_status(run_dir, {"status": "running", "n_ranks": self.n_ranks,
                                 "resumed_from_step": resumed, "last_step": cp.step,
                                 "n_events": cp.n_events, "signal": None, "errors": None})
         feed, start, parts = cp.feed, cp.step, list(cp.parts)
@@ -252,7 +191,7 @@ class _Run:
                 cps.clear_dumps(run_dir, only=start)
                 self.parser.forget_parsed()
                 (run_dir / cps.CHECKPOINTS / f"{end:010d}.engine").unlink(missing_ok=True)
-                _write_status(run_dir, {"last_step": end, "n_events": self.parser.n_events})
+                write_status(run_dir, {"last_step": end, "n_events": self.parser.n_events})
                 start = end
                 if until_step is not None and end >= until_step:
                     raise _WallLimit
@@ -265,12 +204,12 @@ class _Run:
             sig = exc.signum if isinstance(exc, Interrupted) else None
             name = signal.Signals(sig).name if sig is not None else None
             last = status.get("last_step", cp.step)
-            _write_status(run_dir, {"status": "interrupted", "signal": name})
+            write_status(run_dir, {"status": "interrupted", "signal": name})
             return self._result("interrupted", int(last), self._committed_events(),
                                 self.parser.n_dumps, resumed, name)
         except BaseException as exc:
             self._stop_engine()
-            _write_status(run_dir, {"status": "failed", "errors": [str(exc)[:500]]})
+            write_status(run_dir, {"status": "failed", "errors": [str(exc)[:500]]})
             raise
         finally:
             self._stop_engine()
@@ -405,7 +344,7 @@ class _Run:
         parser.close()
         merge_parts(run_dir, delete=False)
         wall_s = time.perf_counter() - self.t0
-        _write_status(run_dir, {"status": "complete", "last_step": self.case.n_steps,
+        write_status(run_dir, {"status": "complete", "last_step": self.case.n_steps,
                                 "wall_s": wall_s, "parse_s": self.parse_s,
                                 "engine_s": self.engine_s,
                                 "parse_alone_s": self.parse_alone_s,
