@@ -54,6 +54,8 @@ def test_oversize_without_a_class_above_is_put_in_the_top_class():
         ([1, float("nan"), 4], [10, 50, 100], "sieve_mm", 2, "NaN"),
         ([1, 2, 4], [10, float("nan"), 100], "passing_pct", 2, "NaN"),
         ([-1, 2, 4], [10, 50, 100], "sieve_mm", 1, "positive"),
+        ([1, 2, 4], [0.1, 0.55, 1.0], "passing_pct", 3, "look like fractions"),
+        ([1, 2, 4, 8], [0.0, 0.2, 0.4, 0.9], "passing_pct", 4, "look like fractions"),
     ],
 )
 def test_bad_curves_name_row_and_field(sieves, passing, field, row, text):
@@ -65,6 +67,16 @@ def test_bad_curves_name_row_and_field(sieves, passing, field, row, text):
 
 
 curves = st.lists(st.floats(0.0, 100.0), min_size=3, max_size=12).map(sorted)
+
+
+def test_a_curve_that_passes_more_than_1_percent_is_not_taken_for_fractions():
+    # 2 % at the top sieve is a (mostly oversize) curve in percent: kept, with the warning
+    with pytest.warns(OversizeWarning, match="98 % is oversize"):
+        out = resample_passing([1, 2, 4], [0.5, 1.0, 2.0], SizeGrid.default())
+    assert out[-1] == 1.0
+    # and an empty curve (nothing passes the measured sieves) is not fractions either
+    with pytest.warns(OversizeWarning):
+        resample_passing([1, 2], [0.0, 0.0], SizeGrid.default())
 
 
 @settings(max_examples=60, deadline=None)

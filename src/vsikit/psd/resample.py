@@ -71,13 +71,19 @@ def validate_passing(
     """Check a cumulative passing curve and return it as arrays (mm, %).
 
     Sieves must be positive, strictly increasing and unique; passing must lie in
-    0 - 100 % and must not decrease with size; nothing may be NaN. Errors name the
-    source, the row (``first_row`` is the line of the first value) and the field.
+    0 - 100 % and must not decrease with size; nothing may be NaN. A curve whose values all
+    lie in 0 - 1 with some above 0 reads as fractions given for percent (it would put 99 %
+    or more of the sample above the top sieve): refused. Errors name the source, the row
+    (``first_row`` is the line of the first value) and the field.
 
     >>> validate_passing([1, 2], [40, 30])  # doctest: +ELLIPSIS
     Traceback (most recent call last):
     ...
     vsikit.errors.InputError: row 2, field 'passing_pct': passing decreases with size: ...
+    >>> validate_passing([1, 2, 4], [0.2, 0.6, 1.0])  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    vsikit.errors.InputError: row 3, field 'passing_pct': every passing value is at most 1 ...
     """
     s = np.asarray(sieves_mm, dtype=float)
     p = np.asarray(passing_pct, dtype=float)
@@ -107,6 +113,10 @@ def validate_passing(
             raise err(
                 f"passing decreases with size: {p[i]:g} % at {s[i]:g} mm after "
                 f"{p[i - 1]:g} % at {s[i - 1]:g} mm", i, "passing_pct")
+    if 0 < p[-1] <= 1.0:
+        raise err(f"every passing value is at most 1 % (the top sieve {s[-1]:g} mm passes "
+                  f"{p[-1]:g} %): these look like fractions; give percent passing (0 - 100), "
+                  "i.e. the fractions times 100", s.size - 1, "passing_pct")
     return s, p
 
 
