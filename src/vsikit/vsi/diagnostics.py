@@ -1,8 +1,11 @@
 """Run-time warnings about where the VSI model says little: saturation and extrapolation.
 
-Two situations make a prediction less informative than it looks, and front ends (predict,
-plant run, sweep, optimize) print them:
+Three situations make a prediction less informative than it looks, and front ends
+(predict, plant run, sweep, optimize) print them:
 
+* **no breakage**: less than 0.1 % of the feed is selected at this tip speed (every impact
+  energy is below the rock's threshold, e.g. with the mean over all DEM contacts as the
+  energy): the product is the feed, which is the model's answer, not a fault;
 * **saturated selection**: the coarse classes are selected with ``S > 0.99`` at this tip
   speed; if they hold most of the feed mass, the product there is the appearance function
   alone and a higher tip speed changes little above the finest saturated size;
@@ -22,6 +25,8 @@ Examples
 ('saturated-selection', True)
 >>> top_size_warning(feed, 4.0).code
 'outside-calibrated-top-size'
+>>> no_breakage_warning(VSICrusher(0.255, 25.0, RockParameters(0.1, 60.0, 0.9)), feed).code
+'no-breakage'
 """
 
 from __future__ import annotations
@@ -38,6 +43,9 @@ from vsikit.vsi.crusher import VSICrusher
 SATURATED_S = 0.99
 #: Saturation is reported when the saturated classes hold more than this share of the feed.
 SATURATED_MASS_SHARE = 0.5
+#: Less than this share of the feed selected (all impacts together) is reported as no
+#: breakage.
+NO_BREAKAGE_SHARE = 1e-3
 #: A feed top size more than this factor above the calibrated one is reported.
 TOP_SIZE_FACTOR = 1.25
 
@@ -77,6 +85,30 @@ def saturation_warning(vsi: VSICrusher, feed: PSD, tip_speed_m_s: float | None =
         {"tip_speed_m_s": v, "saturated_mass_pct": 100 * share, "above_mm": above_mm})
 
 
+def no_breakage_warning(vsi: VSICrusher, feed: PSD, tip_speed_m_s: float | None = None
+                        ) -> ModelWarning | None:
+    """Warn when less than :data:`NO_BREAKAGE_SHARE` of the feed mass is selected (by any of
+    the impacts) at this tip speed: the product is then the feed."""
+    v = vsi.tip_speed_m_s if tip_speed_m_s is None else float(tip_speed_m_s)
+    f = feed.fractions / max(float(feed.fractions.sum()), 1e-300)
+    unbroken = np.ones_like(f)
+    for s in vsi.selections(feed.grid, [v]):
+        unbroken *= 1.0 - s[0]
+    share = float((f * (1.0 - unbroken)).sum())
+    if share >= NO_BREAKAGE_SHARE:
+        return None
+    energies, weights = vsi.energy_source.class_energies(feed.grid, np.array([v]),
+                                                         vsi.rotor_radius_m)
+    mean = float(np.average(np.sum(energies * weights, axis=-1)[0], weights=f)
+                 ) if f.sum() > 0 else float("nan")
+    return ModelWarning(
+        "no-breakage",
+        f"almost nothing breaks at {v:g} m/s: {100 * share:.2g} % of the feed is selected "
+        f"(mean impact energy over the feed {mean:.3g} J/kg, below what this rock needs): "
+        "the product is the feed; check the energy source and the rock's parameters",
+        {"tip_speed_m_s": v, "selected_pct": 100 * share, "mean_energy_j_kg": mean})
+
+
 def top_size_warning(feed: PSD, calibrated_top_size_mm: float | None,
                      rock_name: str = "") -> ModelWarning | None:
     """Warn when the feed's top size (P98) is well above the rock's calibrated top size."""
@@ -101,9 +133,10 @@ def model_warnings(vsi: VSICrusher, feed: PSD,
     """
     out: list[ModelWarning] = []
     for v in tip_speeds_m_s or (vsi.tip_speed_m_s,):
-        w = saturation_warning(vsi, feed, v)
-        if w is not None:
-            out.append(w)
+        for check in (saturation_warning, no_breakage_warning):
+            w = check(vsi, feed, v)
+            if w is not None:
+                out.append(w)
     t = top_size_warning(feed, vsi.rock.top_size_mm, vsi.rock.name)
     if t is not None:
         out.append(t)
