@@ -49,17 +49,17 @@ def test_largest_is_the_default_and_the_statistics_differ() -> None:
 
 
 @pytest.mark.parametrize(("args", "words"), [
-    (["--dem-statistic", "mean"], "field 'dem_statistic': --dem-statistic needs --energy-table"),
+    (["--dem-statistic", "mean"], "option '--dem-statistic': --dem-statistic needs --energy-table"),
     (["--energy-table", TABLE, "--dem-statistic", "median"],
-     "field 'dem_statistic': must be one of largest, spectrum, mean, got 'median'"),
+     "option '--dem-statistic': must be one of largest, spectrum, mean, got 'median'"),
     (["--energy-table", TABLE, "--dem-statistic", "spectrum"],
-     "field 'dem_threshold_j_kg': --dem-statistic spectrum needs --dem-threshold-j-kg"),
+     "option '--dem-threshold-j-kg': --dem-statistic spectrum needs --dem-threshold-j-kg"),
     (["--energy-table", TABLE, "--dem-threshold-j-kg", "100"],
-     "field 'dem_threshold_j_kg': --dem-threshold-j-kg goes with --dem-statistic spectrum"),
+     "option '--dem-threshold-j-kg': --dem-threshold-j-kg goes with --dem-statistic spectrum"),
     (["--energy-table", TABLE, "--dem-statistic", "spectrum", "--dem-threshold-j-kg", "-5"],
-     "field 'dem_threshold_j_kg': must be a finite energy > 0 J/kg, got -5.0"),
+     "option '--dem-threshold-j-kg': must be a finite energy > 0 J/kg, got -5.0"),
     (["--energy-table", TABLE, "--dem-statistic", "spectrum", "--dem-threshold-j-kg", "100",
-      "--dem-kinds", "particle-bed,rotor"], "field 'dem_kinds': kinds must be among"),
+      "--dem-kinds", "particle-bed,rotor"], "option '--dem-kinds': kinds must be among"),
 ])
 def test_bad_statistic_options_exit_2_in_one_line(args: list, words: str) -> None:
     r = predict(*args)

@@ -288,11 +288,11 @@ def test_a_garbage_dump_is_a_named_error(run_dir: Path) -> None:
 
 
 @pytest.mark.parametrize(("args", "words"), [
-    (["--np", "0"], "field 'np': must be 1 - 4096 ranks, got 0"),
-    (["--np", "100000"], "field 'np': must be 1 - 4096 ranks"),
-    (["--max-wall-s", "-1"], "field 'max_wall_s': must be a finite number"),
-    (["--max-wall-s", "nan"], "field 'max_wall_s': must be a finite number"),
-    (["--parse-workers", "0"], "field 'parse_workers': must be 1 - 64 parser processes, got 0"),
+    (["--np", "0"], "option '--np': must be 1 - 4096 ranks, got 0"),
+    (["--np", "100000"], "option '--np': must be 1 - 4096 ranks"),
+    (["--max-wall-s", "-1"], "option '--max-wall-s': must be a finite number"),
+    (["--max-wall-s", "nan"], "option '--max-wall-s': must be a finite number"),
+    (["--parse-workers", "0"], "option '--parse-workers': must be 1 - 64 parser processes, got 0"),
 ])
 def test_bad_run_options_are_named(args: list[str], words: str, run_dir: Path) -> None:
     out = CliRunner().invoke(app, ["dem", "run", str(run_dir), *args])

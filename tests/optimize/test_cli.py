@@ -60,7 +60,7 @@ def test_impossible_spec_exits_3_and_says_infeasible(tmp_path):
 def test_bad_input_is_a_one_line_error():
     r = runner.invoke(app, ["optimize", CASE, "--spec", SPEC, "--vary", "vsi.tip_speed=45"])
     assert r.exit_code == 2
-    assert "error: field 'vary'" in r.output
+    assert "error: option '--vary'" in r.output
     r = runner.invoke(app, ["optimize", CASE, "--spec", SPEC, "--vary", "vsi.css_mm=1:2"])
     assert r.exit_code == 2 and "unknown setting 'vsi.css_mm'" in r.output
 

@@ -15,8 +15,10 @@ from typer.core import TyperGroup
 
 try:  # typer 0.26+ carries its own copy of click
     from typer._click import exceptions as _cx
+    from typer._click.globals import get_current_context
 except ImportError:  # pragma: no cover - older typer runs on click itself
     from click import exceptions as _cx  # type: ignore[no-redef]
+    from click import get_current_context  # type: ignore[no-redef]
 
 from vsikit.errors import InputError, VsikitError, output_path
 from vsikit.jsonable import to_jsonable
@@ -98,7 +100,7 @@ def user_errors() -> Iterator[None]:
             yield
         except VsikitError as exc:
             _flush(caught)
-            fail(one_line(str(exc)))
+            fail(one_line(str(as_option_error(exc))))
         except OSError as exc:
             if exc.filename is None and exc.errno is None:
                 raise
@@ -108,6 +110,23 @@ def user_errors() -> Iterator[None]:
                 (exc.strerror or type(exc).__name__)
             fail(one_line(f"{where}{reason}"))
         _flush(caught)
+
+
+def as_option_error(exc: VsikitError) -> VsikitError:
+    """An :class:`~vsikit.errors.InputError` about a field that is an option of the running
+    command (no file named) names the option as the user typed it: ``option '--material'``
+    instead of ``field 'material'``. Anything else is returned as it is."""
+    if not isinstance(exc, InputError) or exc.file is not None or not exc.field \
+            or exc.field.startswith("-"):
+        return exc
+    ctx = get_current_context(silent=True)
+    if ctx is None:
+        return exc
+    wanted = "--" + exc.field.replace("_", "-")
+    for param in ctx.command.params:
+        if wanted in getattr(param, "opts", ()):
+            return InputError(exc.message, row=exc.row, field=wanted)
+    return exc
 
 
 def one_line(text: str) -> str:
