@@ -66,21 +66,31 @@ def test_saved_mean_rock_refused_with_default_energy_allowed_on_request(db_path,
     assert "left out 1 diabase rock(s)" in r.stderr
 
 
-def test_plant_and_case_files_refuse_a_mismatched_rock(db_path, tmp_path):
+def test_plant_and_case_files_refuse_a_mismatched_rock(db_path, tmp_path, monkeypatch):
     from vsikit.errors import InputError
     from vsikit.materials import MaterialDatabase, RockRecord
-    from vsikit.plant.loader import _check_energy
+    from vsikit.plant import flowsheet_from_dict
 
     with MaterialDatabase.open(db_path) as db:
         db.add(RockRecord(name="Fixed rock", rock_type="granite", f_mat=1.4, e0_min=18.0,
                           alpha=0.9, energy_source="fixed:energy_j_kg=100"))
+    monkeypatch.setenv("VSIKIT_DB", str(db_path))
+
+    def plant(**vsi):
+        return {"connections": ["feed.out -> vsi.feed", "vsi.product -> stock.feed"],
+                "units": {"feed": {"type": "feed", "rate_tph": 100.0, "x63_mm": 8.0,
+                                   "rr_n": 1.5},
+                          "vsi": {"type": "vsi", "rotor_radius_m": 0.255,
+                                  "tip_speed_m_s": 70.0, "material": "Fixed rock", **vsi},
+                          "stock": {"type": "stockpile"}}}
 
     with pytest.raises(InputError, match=r"plant\.toml, field 'vsi\.material'.*fixed"):
-        _check_energy("vsi", {"material": "Fixed rock"}, "fixed:energy_j_kg=100", False,
-                      "plant.toml")
-    _check_energy("vsi", {"impact_energy_j_kg": 100.0}, "fixed:energy_j_kg=100", False, "p")
+        flowsheet_from_dict(plant(), file="plant.toml")
+    flowsheet_from_dict(plant(impact_energy_j_kg=100.0), file="p")
     with pytest.warns(UserWarning, match="predicted with default"):
-        _check_energy("vsi", {"material": "Fixed rock"}, "fixed:energy_j_kg=100", True, "p")
+        flowsheet_from_dict(plant(allow_energy_mismatch=True), file="p")
+    with pytest.raises(InputError, match=r"field 'vsi\.allow_energy_mismatch'"):
+        flowsheet_from_dict(plant(allow_energy_mismatch="yes"), file="p")
     case = tmp_path / "case.toml"
     case.write_text(f"""
 [vsi]

@@ -14,7 +14,6 @@ from vsikit.cli.energy_options import (
     DemStatisticOpt,
     DemThresholdOpt,
     build_energy_source,
-    check_rock_energy,
     later_impact_ratio,
 )
 from vsikit.cli.options import DEFAULT_BETA_CLI, alias, required, typed_name
@@ -261,10 +260,13 @@ def predict(
             else:
                 typer.echo(cm.format_band(band_out))
             return
+        source = build_energy_source(impact_energy, friction, bed_angle, energy_table,
+                                     allow_extrapolation, *dem)
         if material is not None:
             from vsikit.cli.materials import material_parameters
 
-            rock = material_parameters(material, db, (fmat, e0min, alpha))
+            rock = material_parameters(material, db, (fmat, e0min, alpha), source,
+                                       allow_energy_mismatch)
         else:
             if fmat is None or e0min is None or alpha is None:
                 missing = [n for n, v in (("--f-mat", fmat), ("--e0-min", e0min),
@@ -273,9 +275,6 @@ def predict(
                                  f"{', '.join(missing)}",
                                  field=missing[0].lstrip("-").replace("-", "_"))
             rock = RockParameters(fmat, e0min, alpha, beta)
-        source = build_energy_source(impact_energy, friction, bed_angle, energy_table,
-                                     allow_extrapolation, *dem)
-        check_rock_energy(rock.energy_source, source, allow_energy_mismatch)
         feed_psd = read_psd(feed, grid)
         if feed_rate is not None:
             feed_psd = feed_psd.with_mass_flow(feed_rate)

@@ -14,7 +14,7 @@ if TYPE_CHECKING:
     from vsikit.vsi import EnergySource
 
 __all__ = ["DEM_STATISTICS", "AllowMismatchOpt", "DemKindsOpt", "DemStatisticOpt",
-           "DemThresholdOpt", "build_energy_source", "check_rock_energy", "later_impact_ratio"]
+           "DemThresholdOpt", "build_energy_source", "later_impact_ratio"]
 
 #: ``--dem-statistic``: which collisions of a DEM energy table are the model's impacts.
 DEM_STATISTICS = ("largest", "spectrum", "mean")
@@ -37,26 +37,6 @@ AllowMismatchOpt = Annotated[bool, typer.Option(
     "--allow-energy-mismatch",
     help="Predict a database rock with an energy source other than the one it was "
          "calibrated under (refused otherwise); a warning line names both.")]
-
-
-def check_rock_energy(rock_source: str | None, source: EnergySource, allow: bool,
-                      field: str = "material") -> None:
-    """Refuse (exit 2) a stored rock predicted with another energy source than the one it
-    was calibrated under, unless ``allow`` (then ``VSICrusher`` warns, naming both).
-
-    >>> from vsikit.vsi.energy import AnalyticEnergy
-    >>> check_rock_energy("default", AnalyticEnergy(), False)
-    >>> check_rock_energy("fixed:energy_j_kg=100", AnalyticEnergy(), False)
-    Traceback (most recent call last):
-    ...
-    vsikit.errors.InputError: field 'material': rock calibrated under energy source ...
-    """
-    from vsikit.vsi.energy_id import mismatch
-
-    msg = mismatch(rock_source, source)
-    if msg is not None and not allow:
-        raise InputError(f"{msg}; give the energy options it was calibrated with, or "
-                         "--allow-energy-mismatch to predict anyway", field=field)
 
 
 def build_energy_source(

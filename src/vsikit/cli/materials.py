@@ -283,16 +283,22 @@ def delete_cmd(
 
 # -- helpers of 'vsikit predict' -------------------------------------------------------------
 def material_parameters(material: str, db: str | None,
-                        given: tuple[float | None, ...] = ()) -> RockParameters:
-    """The rock parameters of a database record, for ``predict --material``.
+                        given: tuple[float | None, ...] = (),
+                        energy_source: EnergySource | None = None,
+                        allow_energy_mismatch: bool = False) -> RockParameters:
+    """The rock parameters of a database record, for ``predict --material``
+    (:func:`vsikit.materials.use.stored_rock`: in the default convention, checked against
+    ``energy_source``; a permitted mismatch is warned by the crusher).
 
     ``given`` holds --f-mat/--e0-min/--alpha; giving them as well is an error.
     """
+    from vsikit.materials.use import stored_rock
+
     if any(v is not None for v in given):
         raise InputError("give either --material or --f-mat/--e0-min/--alpha, not both",
                          field="material")
-    with open_db(db) as mdb:
-        return mdb.get(material).params
+    return stored_rock(material, energy_source, db=db,
+                       allow_energy_mismatch=allow_energy_mismatch)
 
 
 def band_prediction(feed: PSD, rock_type: str, top_size_mm: float | None, db: str | None,

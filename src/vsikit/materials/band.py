@@ -42,6 +42,7 @@ from numpy.typing import NDArray
 
 from vsikit.errors import InputError
 from vsikit.materials.record import RockRecord
+from vsikit.materials.use import rock_for_use
 from vsikit.psd import PSD
 from vsikit.vsi import EnergySource, VSICrusher
 from vsikit.vsi.crusher import EnergyMismatchWarning
@@ -157,7 +158,9 @@ def predict_band(feed: PSD, records: Sequence[RockRecord], rotor_radius_m: float
     describe = ""
     for rec in records:
         kw: dict[str, Any] = {} if energy_source is None else {"energy_source": energy_source}
-        vsi = VSICrusher(rotor_radius_m, tip_speed_m_s, rec.params, impacts=impacts, **kw)
+        # rock_type_band keeps only rocks of this source; any other warns in the crusher
+        rock = rock_for_use(rec, energy_source, allow_energy_mismatch=True)
+        vsi = VSICrusher(rotor_radius_m, tip_speed_m_s, rock, impacts=impacts, **kw)
         describe = vsi.energy_source.describe()
         products.append(vsi.product(feed).renamed(rec.name))
     passing = np.array([p.passing for p in products])

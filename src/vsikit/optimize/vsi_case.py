@@ -102,13 +102,27 @@ def _get(table: dict[str, Any], key: str, file: str, section: str,
 
 
 
-def _rock(table: dict[str, Any], base: Path, file: str, seed: int) -> RockParameters:
+def _rock(table: dict[str, Any], base: Path, file: str, seed: int,
+          energy: AnalyticEnergy) -> RockParameters:
+    """The case's rock: a site calibration, a database record (``material``, through
+    :func:`vsikit.materials.use.stored_rock`: in the default convention, checked against
+    the case's energy source) with explicit keys overriding its values, or the keys."""
+    allow = table.get("allow_energy_mismatch", False)
     if "site" in table:
+        from vsikit.materials.use import rock_for_use
         from vsikit.optimize.evaluators import calibrate_site
 
-        return calibrate_site(base / str(table["site"]), seed=seed)[1].params_
+        site_rock = calibrate_site(base / str(table["site"]), seed=seed)[1].params_
+        return rock_for_use(site_rock, energy, allow_energy_mismatch=allow, remedy=CASE_REMEDY,
+                            field="rock.material", file=file)
+    stored: RockParameters | None = None
     if "material" in table and any(k not in table for k in ("f_mat", "e0_min", "alpha")):
-        table = {**_material(str(table["material"]), file), **table}
+        from vsikit.materials.use import stored_rock
+
+        stored = stored_rock(str(table["material"]), energy, allow_energy_mismatch=allow,
+                             remedy=CASE_REMEDY, field="rock.material", file=file)
+        table = {"f_mat": stored.f_mat, "e0_min": stored.e0_min, "alpha": stored.alpha,
+                 "beta": tuple(stored.beta), **table}
     beta = table.get("beta", DEFAULT_BETA)
     try:
         return RockParameters(
@@ -117,40 +131,16 @@ def _rock(table: dict[str, Any], base: Path, file: str, seed: int) -> RockParame
             alpha=_get(table, "alpha", file, "rock", required=True),
             beta=tuple(float(b) for b in beta),  # type: ignore[arg-type]
             name=str(table.get("name", table.get("material", ""))),
-            energy_source=table.get("energy_source"))
+            energy_source=None if stored is None else stored.energy_source)
     except InputError as exc:
         raise InputError(exc.message, file=file, field=exc.field) from None
     except (TypeError, ValueError):
         raise InputError("beta must be four numbers", file=file, field="beta") from None
 
 
-def _material(name: str, file: str) -> dict[str, Any]:
-    """The rock keys of a material-database record (``$VSIKIT_DB`` or the default file)."""
-    from vsikit.materials import MaterialDatabase
-
-    try:
-        with MaterialDatabase.open() as db:
-            rock = db.get(name).params
-    except InputError as exc:
-        raise InputError(exc.message, file=file, field="rock.material") from None
-    return {"f_mat": rock.f_mat, "e0_min": rock.e0_min, "alpha": rock.alpha,
-            "beta": tuple(rock.beta), "energy_source": rock.energy_source}
-
-
-def _check_energy(rock: RockParameters, source: AnalyticEnergy, allow: Any, file: str) -> None:
-    """Refuse a database rock calibrated under another energy source than the case's
-    (``[vsi]`` friction and bed angle), unless ``[rock] allow_energy_mismatch = true``
-    (then the crusher warns, naming both)."""
-    from vsikit.vsi.energy_id import mismatch
-
-    if not isinstance(allow, bool):
-        raise InputError(f"must be true or false, got {allow!r}", file=file,
-                         field="rock.allow_energy_mismatch")
-    msg = mismatch(rock.energy_source, source)
-    if msg is not None and not allow:
-        raise InputError(f"{msg}; set [vsi] friction and bed_angle_deg as calibrated, or "
-                         "allow_energy_mismatch = true in [rock]", file=file,
-                         field="rock.material")
+#: What a case file's user is told to do about a rock of another energy source.
+CASE_REMEDY = "set [vsi] friction and bed_angle_deg as calibrated, or " \
+              "allow_energy_mismatch = true in [rock]"
 
 
 #: The keys each table of a case file knows (anything else is refused as a typo).
@@ -180,7 +170,6 @@ def vsi_case_from_dict(data: dict[str, Any], file: str = "<case>", base: Path | 
     for section, keys in CASE_KEYS.items():
         if section in data:
             check_keys(data[section], keys, section, file)
-    rock = _rock(data.get("rock", {}), base, file, seed)
     feed_path = _get(v, "feed", file, "vsi", default="", required=True)
     rate = _get(v, "feed_rate_tph", file, "vsi", required=True)
     feed = read_psd(referenced_file(base, feed_path, file=file, field="vsi.feed")
@@ -188,8 +177,7 @@ def vsi_case_from_dict(data: dict[str, Any], file: str = "<case>", base: Path | 
     kin = ExitKinematics(friction=_get(v, "friction", file, "vsi", REFERENCE_FRICTION),
                          bed_angle_deg=_get(v, "bed_angle_deg", file, "vsi",
                                             REFERENCE_BED_ANGLE_DEG))
-    _check_energy(rock, AnalyticEnergy(kin), data.get("rock", {}).get("allow_energy_mismatch",
-                                                                      False), file)
+    rock = _rock(data.get("rock", {}), base, file, seed, AnalyticEnergy(kin))
     try:
         crusher = VSICrusher(
             rotor_radius_m=_get(v, "rotor_radius_m", file, "vsi", required=True),

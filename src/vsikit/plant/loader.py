@@ -180,8 +180,7 @@ def _unit_from_table(name: str, table: dict[str, Any], base: Path, file: str | N
     rock_keys = ("f_mat", "e0_min", "alpha")
     allow = params.pop("allow_energy_mismatch", False) if kind == "vsi" else False
     if kind == "vsi" and "material" in params and any(k not in params for k in rock_keys):
-        looked_up = _material_params(name, str(params["material"]), file)
-        _check_energy(name, params, looked_up.pop("energy_source"), allow, file)
+        looked_up = _material_params(name, params, allow, file)
         params.update({k: v for k, v in looked_up.items() if k not in params})
     if kind == "vsi" and "beta" in params:
         params["beta"] = tuple(float(b) for b in params["beta"])
@@ -221,51 +220,41 @@ def _spec(name: str, raw: Any, file: str | None) -> tuple[SpecLimit, ...]:
     return tuple(out)
 
 
-def _material_params(name: str, material: str, file: str | None) -> dict[str, Any]:
-    """Rock parameters of a named material from the material database (``$VSIKIT_DB``)."""
+def _material_params(name: str, params: dict[str, Any], allow: Any,
+                     file: str | None) -> dict[str, Any]:
+    """Rock keys of the VSI unit's ``material`` from the material database (``$VSIKIT_DB``),
+    through :func:`vsikit.materials.use.stored_rock`: in the default energy convention (a
+    legacy rock converted, with a warning) and checked against the unit's energy source
+    (its ``friction``, ``bed_angle_deg`` or ``impact_energy_j_kg``): another source is
+    refused unless the unit sets ``allow_energy_mismatch = true``; then it warns."""
     try:
-        from vsikit.materials import MaterialDatabase
+        from vsikit.materials.use import stored_rock
     except ImportError:
         raise InputError("'material = NAME' needs the material database (vsikit.materials); "
                          "give f_mat, e0_min and alpha instead", file=file,
                          field=f"{name}.material") from None
-    try:
-        with MaterialDatabase.open() as db:
-            rock = db.get(material).params
-    except InputError as exc:
-        raise InputError(exc.message, file=file, field=f"{name}.material") from None
+    energy = _unit_energy(params)
+    if energy is None and isinstance(allow, bool):  # a bad energy key: the unit names it
+        allow = True
+    rock = stored_rock(str(params["material"]), energy, allow_energy_mismatch=allow,
+                       remedy="set the unit's friction/bed_angle_deg as calibrated, or "
+                              "allow_energy_mismatch = true", warn=energy is not None,
+                       field=f"{name}.material", file=file)
     return {"f_mat": rock.f_mat, "e0_min": rock.e0_min, "alpha": rock.alpha,
-            "beta": tuple(rock.beta), "energy_source": rock.energy_source}
+            "beta": tuple(rock.beta)}
 
 
-def _check_energy(name: str, params: dict[str, Any], rock_source: str | None, allow: Any,
-                  file: str | None) -> None:
-    """Refuse a database rock calibrated under another energy source than the VSI unit's
-    (its ``friction``, ``bed_angle_deg`` or ``impact_energy_j_kg``), unless the unit sets
-    ``allow_energy_mismatch = true``; then warn, naming both."""
-    import warnings
-
-    from vsikit.vsi.crusher import EnergyMismatchWarning
+def _unit_energy(params: dict[str, Any]) -> Any:
+    """The energy source of a VSI unit's keys; ``None`` (the default) when a key is bad
+    (the unit's own checks then name it)."""
     from vsikit.vsi.energy import AnalyticEnergy, FixedEnergy
-    from vsikit.vsi.energy_id import mismatch
     from vsikit.vsi.kinematics import ExitKinematics
 
-    if not isinstance(allow, bool):
-        raise InputError(f"must be true or false, got {allow!r}", file=file,
-                         field=f"{name}.allow_energy_mismatch")
     try:
         energy = params.get("impact_energy_j_kg")
         given: dict[str, Any] = {k: float(params[k]) for k in ("friction", "bed_angle_deg")
                                  if k in params}
-        source: Any = FixedEnergy(float(energy)) if energy is not None else AnalyticEnergy(
+        return FixedEnergy(float(energy)) if energy is not None else AnalyticEnergy(
             ExitKinematics(**given))
     except (InputError, TypeError, ValueError):
-        return  # the unit's own checks name the bad value
-    msg = mismatch(rock_source, source)
-    if msg is None:
-        return
-    if not allow:
-        raise InputError(f"{msg}; set the unit's friction/bed_angle_deg as calibrated, or "
-                         "allow_energy_mismatch = true", file=file, field=f"{name}.material")
-    warnings.warn(EnergyMismatchWarning(f"{name}: {params.get('material')}: {msg}"),
-                  stacklevel=2)
+        return None

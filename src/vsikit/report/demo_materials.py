@@ -18,6 +18,7 @@ from matplotlib.figure import Figure
 
 from vsikit.breakage.params import RockParameters
 from vsikit.materials import MaterialDatabase, PredictionBand, rock_type_band
+from vsikit.materials.use import rock_for_use
 from vsikit.psd import PSD
 from vsikit.psd.io import read_psd_csv
 from vsikit.report.demo_words import convention_words, energy_words
@@ -94,7 +95,7 @@ def table3_speed_table(db: MaterialDatabase, feed: PSD,
         f = scaled_feed(feed, top)
         row: dict[str, object] = {"id": rec.id, "rock": rec.name, "top (mm)": top,
                                   "f_mat": rec.f_mat, "E0_min": rec.e0_min, "alpha": rec.alpha}
-        vsi = demo_crusher(rec.params, speeds_m_s[0])
+        vsi = demo_crusher(rock_for_use(rec), speeds_m_s[0])
         for v in speeds_m_s:
             prod = vsi.with_tip_speed(v).product(f)
             row[f"P50 (mm) at {v:g} m/s"] = prod.p50_mm
