@@ -105,16 +105,49 @@ def test_predict_agrees_with_cli_json(client: TestClient) -> None:
 
 
 def test_predict_with_database_material_and_fixed_energy(client: TestClient) -> None:
+    """A stored rock with another energy source: refused as by the command, predicted
+    when allowed, and the answer carries the warning the command prints."""
     name = "Granite, Källered (16 mm)"
-    r = client.post("/api/vsi/predict", json={
-        "feed": "examples/feeds/feed_0_16.csv", "rotor_radius_m": 0.255,
-        "tip_speed_m_s": 70, "material": name, "impact_energy_j_kg": 1500})
+    body = {"feed": "examples/feeds/feed_0_16.csv", "rotor_radius_m": 0.255,
+            "tip_speed_m_s": 70, "material": name, "impact_energy_j_kg": 1500}
+    r = client.post("/api/vsi/predict", json=body)
+    assert r.status_code == 400 and r.json()["field"] == "material"
+    assert "rock calibrated under energy source default" in r.json()["error"]
+    assert "predicted with fixed:energy_j_kg=1500" in r.json()["error"]
+    assert "allow_energy_mismatch" in r.json()["error"]
+    r = client.post("/api/vsi/predict", json={**body, "allow_energy_mismatch": True})
     assert r.status_code == 200, r.text
     db = str(client.app.state.ctx.db_url)  # type: ignore[attr-defined]
-    ref = cli_json("predict", "--feed", str(REPO / "examples/feeds/feed_0_16.csv"),
-                   "--rotor-radius-m", "0.255", "--tip-speed-m-s", "70", "--material", name,
-                   "--db", db, "--impact-energy-j-kg", "1500", "--allow-energy-mismatch")
-    assert_close(r.json(), ref)
+    res = runner.invoke(cli, ["predict", "--feed", str(REPO / "examples/feeds/feed_0_16.csv"),
+                              "--rotor-radius-m", "0.255", "--tip-speed-m-s", "70",
+                              "--material", name, "--db", db, "--impact-energy-j-kg", "1500",
+                              "--allow-energy-mismatch", "--json"])
+    assert res.exit_code == 0, res.output
+    api = r.json()
+    assert [f"warning: {w}" for w in api.pop("rock_warnings")] == \
+        [line for line in res.stderr.splitlines() if line.startswith("warning: ")]
+    assert "predicted with fixed:energy_j_kg=1500" in res.stderr
+    assert_close(api, json.loads(res.stdout))
+
+
+def test_predict_shows_the_conversion_of_a_legacy_rock(client: TestClient) -> None:
+    from vsikit.materials import MaterialDatabase, RockRecord
+
+    db = str(client.app.state.ctx.db_url)  # type: ignore[attr-defined]
+    with MaterialDatabase.open(db) as mdb:
+        rid = mdb.add(RockRecord(name="Old granite", rock_type="granite", f_mat=1.0,
+                                 e0_min=20.0, alpha=0.9, energy_convention="si-vtip2",
+                                 energy_source="legacy"))
+    r = client.post("/api/vsi/predict", json={
+        "feed": "examples/feeds/feed_0_16.csv", "rotor_radius_m": 0.255,
+        "tip_speed_m_s": 70, "material": str(rid)})
+    assert r.status_code == 200, r.text
+    (warning,) = r.json()["rock_warnings"]
+    assert "belongs to energy convention si-vtip2" in warning
+    cmp = client.post("/api/materials/compare", json={
+        "ids": [rid], "feed": "examples/feeds/feed_0_16.csv", "tip_speed_m_s": 70}).json()
+    assert cmp["rocks"][0]["warnings"] == [warning]
+    assert cmp["rocks"][0]["P80_mm"] == pytest.approx(r.json()["P80_mm"], rel=1e-12)
 
 
 def test_predict_carries_the_bands_of_a_calibrated_rock(client: TestClient) -> None:
@@ -219,3 +252,30 @@ def test_stream_table_download_matches_solve(client: TestClient,
         frame = pd.read_csv(io.BytesIO(r.content)) if fmt == "csv" else \
             pd.read_excel(io.BytesIO(r.content))
         stream_table_matches(frame, ref)
+
+
+def test_plant_with_a_rock_of_another_energy_source(client: TestClient) -> None:
+    """A plant naming a stored rock of another energy source (from the app's database):
+    refused with the loader's message, solved when the unit allows it, and the answer's
+    warnings (which the Plants page lists) name both sources."""
+    from vsikit.materials import MaterialDatabase, RockRecord
+
+    db = str(client.app.state.ctx.db_url)  # type: ignore[attr-defined]
+    with MaterialDatabase.open(db) as mdb:
+        mdb.add(RockRecord(name="Fixed rock", rock_type="granite", f_mat=1.4, e0_min=18.0,
+                           alpha=0.9, energy_source="fixed:energy_j_kg=100"))
+    text = "\n".join([
+        'connections = ["feed.out -> vsi.feed", "vsi.product -> stock.feed"]',
+        "[units.feed]", 'type = "feed"', "rate_tph = 100.0", "x63_mm = 8.0", "rr_n = 1.5",
+        "[units.vsi]", 'type = "vsi"', "rotor_radius_m = 0.255", "tip_speed_m_s = 70.0",
+        'material = "Fixed rock"', "[units.stock]", 'type = "stockpile"', ""])
+    r = client.post("/api/plant/solve", content=text.encode())
+    assert r.status_code == 400 and r.json()["field"] == "vsi.material"
+    assert "fixed:energy_j_kg=100" in r.json()["error"]
+    allowed = text.replace('material = "Fixed rock"',
+                           'material = "Fixed rock"\nallow_energy_mismatch = true')
+    for result in (client.post("/api/plant/solve", content=allowed.encode()).json(),
+                   client.post("/api/plant/view", json={"toml": allowed}).json()["result"]):
+        (warning,) = [w for w in result["warnings"] if "calibrated under" in w]
+        assert warning.startswith("Fixed rock: rock calibrated under energy source fixed")
+        assert "predicted with default" in warning

@@ -38,8 +38,12 @@ class CompareRequest(BaseModel):
 
 @router.post("/compare", summary="Predicted products of several rocks at one speed")
 def compare(ctx: Ctx, req: CompareRequest) -> dict[str, Any]:
-    """One product curve with P20/P50/P80 and filler per rock."""
+    """One product curve with P20/P50/P80 and filler per rock (the default energy), each
+    rock with its ``warnings``: a rock calibrated under another energy source is compared
+    all the same, and its warning says so; a legacy rock is converted, and says so."""
+    from vsikit.app.plant_service import shown_warnings
     from vsikit.materials import MaterialDatabase
+    from vsikit.materials.use import rock_for_use
     from vsikit.psd import read_psd
     from vsikit.vsi import VSICrusher
 
@@ -48,8 +52,11 @@ def compare(ctx: Ctx, req: CompareRequest) -> dict[str, Any]:
     with MaterialDatabase.open(ctx.db_url) as db:
         records = [db.get(i) for i in req.ids]
     for rec in records:
-        product = VSICrusher(req.rotor_radius_m, req.tip_speed_m_s, rec.params).product(feed)
+        with shown_warnings() as shown:
+            rock = rock_for_use(rec, allow_energy_mismatch=True)
+            product = VSICrusher(req.rotor_radius_m, req.tip_speed_m_s, rock).product(feed)
         out.append({"id": rec.id, "name": rec.name, "rock_type": rec.rock_type,
-                    "passing_pct": product.passing_pct, **product.summary()})
+                    "passing_pct": product.passing_pct, **product.summary(),
+                    "warnings": shown})
     return dict(to_jsonable({"sieves_mm": feed.grid.sieves, "feed_pct": feed.passing_pct,
                              "tip_speed_m_s": req.tip_speed_m_s, "rocks": out}))

@@ -14,7 +14,7 @@ from fastapi import APIRouter, Depends
 from pydantic import BaseModel, Field
 
 from vsikit.app.context import AppContext, get_ctx
-from vsikit.app.plant_service import apply_edits
+from vsikit.app.plant_service import apply_edits, shown_warnings
 from vsikit.app.workspace import check_referenced_paths
 from vsikit.errors import InputError
 from vsikit.jsonable import to_jsonable
@@ -80,7 +80,8 @@ def run(ctx: Ctx, req: OptimizeRequest) -> dict[str, Any]:
     variables = [Variable.parse(v) for v in req.vary]
     if not variables:
         raise InputError("choose at least one decision variable", field="vary")
-    evaluator = load_evaluator(path, seed=req.seed, product=spec.product)
+    with shown_warnings() as shown:  # a stored rock's energy source or convention
+        evaluator = load_evaluator(path, seed=req.seed, product=spec.product, db=ctx.db_url)
 
     def work(report: Any) -> dict[str, Any]:
         report(0, 2, "sweeping")
@@ -93,6 +94,7 @@ def run(ctx: Ctx, req: OptimizeRequest) -> dict[str, Any]:
         report(2, 2, out["message"])
         return dict(to_jsonable({"optimization": out, "case": req.case,
                                  "variables": [v.name for v in variables],
+                                 "warnings": shown,
                                  "sweep": sweep_rows.to_dict(orient="split")}))
 
     return ctx.jobs.submit("optimize", work, label=f"{req.case}: {', '.join(req.vary)}"
@@ -118,7 +120,8 @@ def apply(ctx: Ctx, req: ApplyRequest) -> dict[str, Any]:
     ops = [{"op": "set", "unit": k.split(".", 1)[0], "param": k.split(".", 1)[1], "value": v}
            for k, v in settings.items()]
     target = req.path or case.removesuffix(".toml") + "_optimised.toml"
-    new, errors = apply_edits(ctx.workspace.read_text(case), ops, ctx.workspace, target)
+    new, errors = apply_edits(ctx.workspace.read_text(case), ops, ctx.workspace, target,
+                              ctx.db_url)
     if errors:
         raise InputError(errors[0]["error"])
     ctx.workspace.write_text(target, new)

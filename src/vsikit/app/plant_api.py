@@ -17,6 +17,7 @@ from vsikit.app.plant_service import (
     parse_plant,
     plant_files,
     solve_json,
+    solve_text,
     stream_table,
     table_bytes,
     unit_table,
@@ -84,7 +85,7 @@ def plant_model(text: str, ctx: AppContext, path: str | None,
     errors: list[dict[str, Any]] = []
     fs: Flowsheet | None = None
     try:
-        fs = parse_plant(text, ctx.workspace, path)
+        fs = parse_plant(text, ctx.workspace, path, ctx.db_url)
     except InputError as exc:
         errors.append(error_dict(exc))
     units_raw = data.get("units", {})
@@ -140,7 +141,7 @@ def model(ctx: Ctx, body: PlantText) -> dict[str, Any]:
 @router.post("/edit", summary="Apply edits to plant text")
 def edit(ctx: Ctx, body: PlantEdit) -> dict[str, Any]:
     """The plant after the edits, with the loader's errors naming ``unit.param``."""
-    new, _ = apply_edits(body.toml, body.ops, ctx.workspace, body.path)
+    new, _ = apply_edits(body.toml, body.ops, ctx.workspace, body.path, ctx.db_url)
     return plant_model(new, ctx, body.path)
 
 
@@ -167,15 +168,14 @@ async def solve_plant(request: Request, ctx: Ctx,
     from starlette.concurrency import run_in_threadpool
 
     text = await _body_text(request, ctx)
-    fs = await run_in_threadpool(parse_plant, text, ctx.workspace, path)
-    return JSONResponse(await run_in_threadpool(solve_json, fs))
+    _, result = await run_in_threadpool(solve_text, text, ctx.workspace, path, ctx.db_url)
+    return JSONResponse(result)
 
 
 @router.post("/view", summary="Solve and draw (for the Plants page)")
 def view(ctx: Ctx, body: PlantText) -> dict[str, Any]:
     """The solve's JSON, the labelled diagram and the tables as rows."""
-    fs = parse_plant(body.toml, ctx.workspace, body.path)
-    result = solve_json(fs)
+    fs, result = solve_text(body.toml, ctx.workspace, body.path, ctx.db_url)
     return {"result": result, "svg": flowsheet_svg(fs, result),
             "stream_table": stream_table(result).to_dict(orient="split"),
             "unit_table": unit_table(result).to_dict(orient="split")}
@@ -187,7 +187,7 @@ def download(ctx: Ctx, fmt: str, toml: Annotated[str, Form()],
     """The stream table of the solved plant as CSV or XLSX (a form post from the page)."""
     if fmt not in ("csv", "xlsx"):
         raise InputError("use streams.csv or streams.xlsx", field="fmt")
-    fs = parse_plant(toml, ctx.workspace, path or None)
+    fs = parse_plant(toml, ctx.workspace, path or None, ctx.db_url)
     data = table_bytes(stream_table(solve_json(fs)), fmt)
     media = "text/csv" if fmt == "csv" else \
         "application/vnd.openxmlformats-officedocument.spreadsheetml.sheet"

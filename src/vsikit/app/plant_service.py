@@ -28,7 +28,9 @@ from __future__ import annotations
 
 import io
 import tomllib
-from collections.abc import Mapping, Sequence
+import warnings
+from collections.abc import Iterator, Mapping, Sequence
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -42,7 +44,8 @@ from vsikit.jsonable import to_jsonable
 from vsikit.plant import Flowsheet, flowsheet_from_dict, solve
 
 
-def parse_plant(text: str, ws: Workspace, path: str | None = None) -> Flowsheet:
+def parse_plant(text: str, ws: Workspace, path: str | None = None,
+                db: str | None = None) -> Flowsheet:
     """The flowsheet of plant TOML ``text``; its CSV files are read relative to ``path``.
 
     ``path`` is the plant's workspace path (the workspace root when ``None``); files the
@@ -55,12 +58,42 @@ def parse_plant(text: str, ws: Workspace, path: str | None = None) -> Flowsheet:
         raise InputError(f"not valid TOML: {exc}", file=label) from None
     base = ws.resolve(path).parent if path else ws.root
     check_referenced_paths(data, base, ws)
-    return flowsheet_from_dict(data, base_dir=base, file=label)
+    return flowsheet_from_dict(data, base_dir=base, file=label, db=db)
 
 
 def solve_json(fs: Flowsheet) -> dict[str, Any]:
     """The JSON of ``vsikit plant run --json`` for a flowsheet."""
     return dict(to_jsonable(solve(fs).to_dict()))
+
+
+@contextmanager
+def shown_warnings() -> Iterator[list[str]]:
+    """Collect the Python warnings raised inside (each text once, in order) into the list
+    it yields, for the page and JSON answer: a stored rock of another energy source
+    (``EnergyMismatchWarning``) or a converted legacy rock warns the user here as the
+    command line does on stderr, not only in the server log."""
+    texts: list[str] = []
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            yield texts
+        finally:
+            for w in caught:
+                text = str(w.message)
+                if text not in texts:
+                    texts.append(text)
+
+
+def solve_text(text: str, ws: Workspace, path: str | None = None, db: str | None = None
+               ) -> tuple[Flowsheet, dict[str, Any]]:
+    """Parse and solve plant TOML ``text``: the flowsheet and the JSON of ``vsikit plant
+    run --json``, whose ``warnings`` also hold the warnings of reading the plant (a stored
+    rock's energy source or convention, an extended grid), as the command prints them."""
+    with shown_warnings() as shown:
+        fs = parse_plant(text, ws, path, db)
+        result = solve_json(fs)
+    result["warnings"] = [*shown, *[w for w in result.get("warnings", []) if w not in shown]]
+    return fs, result
 
 
 def error_dict(exc: InputError) -> dict[str, Any]:
@@ -188,7 +221,8 @@ def _apply(doc: tomlkit.TOMLDocument, op: Mapping[str, Any]) -> None:
 
 
 def apply_edits(text: str, ops: Sequence[Mapping[str, Any]], ws: Workspace | None = None,
-                path: str | None = None) -> tuple[str, list[dict[str, Any]]]:
+                path: str | None = None, db: str | None = None
+                ) -> tuple[str, list[dict[str, Any]]]:
     """Apply edit operations to plant TOML text; returns the new text and its errors.
 
     The edits are applied even when they leave the plant invalid (a new unit still needs
@@ -205,9 +239,9 @@ def apply_edits(text: str, ops: Sequence[Mapping[str, Any]], ws: Workspace | Non
     errors: list[dict[str, Any]] = []
     try:
         if ws is not None:
-            parse_plant(new, ws, path)
+            parse_plant(new, ws, path, db)
         else:
-            flowsheet_from_dict(tomllib.loads(new), file=path or "<plant>")
+            flowsheet_from_dict(tomllib.loads(new), file=path or "<plant>", db=db)
     except InputError as exc:
         errors.append(error_dict(exc))
     return new, errors

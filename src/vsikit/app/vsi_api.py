@@ -19,6 +19,10 @@ from vsikit.vsi.energy import energy_source
 from vsikit.vsi.modes import ChamberSettings, ChamberVSI, chamber_summary
 
 router = APIRouter(prefix="/api", tags=["vsi"])
+
+#: What the app tells the user to do about a stored rock of another energy source.
+APP_REMEDY = "give the energy options it was calibrated with, or allow the energy " \
+             "mismatch (allow_energy_mismatch) to predict anyway"
 Ctx = Annotated[AppContext, Depends(get_ctx)]
 
 
@@ -59,6 +63,11 @@ class PredictRequest(BaseModel):
                                                 "(%, 0 - 95).")
     mode: str = Field("rock", description="Chamber: rock (rock-on-rock bed) or anvil (metal "
                                           "anvil ring).")
+    allow_energy_mismatch: bool = Field(False, description="Predict a database rock with "
+                                                           "an energy source other than the "
+                                                           "one it was calibrated under "
+                                                           "(refused otherwise); the answer's "
+                                                           "warnings name both.")
 
 
 def _check(req: PredictRequest) -> None:
@@ -84,13 +93,13 @@ def _rock(req: PredictRequest, ctx: AppContext) -> RockParameters:
     f_mat = alias(req.f_mat, req.fmat, "f_mat", "fmat")
     e0_min = alias(req.e0_min, req.e0min, "e0_min", "e0min")
     if req.material is not None:
-        from vsikit.materials import MaterialDatabase
+        from vsikit.materials.use import stored_rock
 
         if any(v is not None for v in (f_mat, e0_min, req.alpha)):
             raise InputError("give either material or f_mat/e0_min/alpha, not both",
                              field="material")
-        with MaterialDatabase.open(ctx.db_url) as db:
-            return db.get(req.material).params
+        return stored_rock(req.material, _energy(req), db=ctx.db_url,
+                           allow_energy_mismatch=req.allow_energy_mismatch, remedy=APP_REMEDY)
     missing = [n for n, v in (("f_mat", f_mat), ("e0_min", e0_min), ("alpha", req.alpha))
                if v is None]
     if missing:
@@ -117,19 +126,28 @@ def predict_summary(req: PredictRequest, ctx: AppContext) -> dict[str, Any]:
 
     With a database rock that stores a calibration's uncertainty, ``P20_band_mm``,
     ``P50_band_mm``, ``P80_band_mm`` (``[low, high]``) and ``passing_band_pct`` are the
-    90 % prediction bands; otherwise the band keys are ``None``.
+    90 % prediction bands; otherwise the band keys are ``None``. A database rock of another
+    energy source is refused as by the command, unless ``allow_energy_mismatch``; then,
+    and for a converted legacy rock, ``rock_warnings`` holds the lines the command prints
+    on stderr (absent when there are none; ``warnings`` are the model's, as in the
+    command's JSON).
     """
+    from vsikit.app.plant_service import shown_warnings
+
     _check(req)
     chamber = ChamberSettings(cascade_pct=req.cascade_pct, mode=req.mode)
-    rock = _rock(req, ctx)
-    vsi = VSICrusher(req.rotor_radius_m, req.tip_speed_m_s, rock, energy_source=_energy(req),
-                     impacts=req.impacts)
-    feed = _feed(req, ctx)
-    if req.feed_rate_tph is not None:
-        feed = feed.with_mass_flow(req.feed_rate_tph)
-    modes = ChamberVSI(vsi, chamber)
-    summary = prediction_summary(feed, modes.product(feed), vsi)
-    summary.update(chamber_summary(modes, feed))
+    with shown_warnings() as shown:
+        rock = _rock(req, ctx)
+        vsi = VSICrusher(req.rotor_radius_m, req.tip_speed_m_s, rock,
+                         energy_source=_energy(req), impacts=req.impacts)
+        feed = _feed(req, ctx)
+        if req.feed_rate_tph is not None:
+            feed = feed.with_mass_flow(req.feed_rate_tph)
+        modes = ChamberVSI(vsi, chamber)
+        summary = prediction_summary(feed, modes.product(feed), vsi)
+        summary.update(chamber_summary(modes, feed))
+    if shown:  # the lines `vsikit predict` prints on stderr (converted rock, energy source)
+        summary["rock_warnings"] = shown
     return dict(to_jsonable(summary))
 
 

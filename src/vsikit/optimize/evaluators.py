@@ -186,18 +186,21 @@ def site_case(path: str | Path, seed: int = 0, feed_rate_tph: float = 100.0) -> 
                    max(speeds), None, None, f"{site.name} (calibrated)")
 
 
-def load_evaluator(path: str | Path, seed: int = 0, product: str | None = None) -> Evaluator:
+def load_evaluator(path: str | Path, seed: int = 0, product: str | None = None,
+                   db: str | None = None) -> Evaluator:
     """The evaluator a file describes: a VSI case, a site (``[[cut]]``) or a plant flowsheet.
 
     ``seed`` seeds the calibration of a site; ``product`` names the plant product (unit)
-    the spec applies to (VSI cases have one product).
+    the spec applies to (VSI cases have one product); ``db`` is the material database a
+    ``material`` is looked up in (``None``: ``$VSIKIT_DB`` or the default file).
     """
     p = Path(path)
     data = load_toml(p, what="case, site or plant file")
     if "cut" in data:
         return VSIEvaluator(site_case(p, seed))
     if isinstance(data.get("vsi"), dict) and "feed" in data["vsi"]:
-        return VSIEvaluator(vsi_case_from_dict(data, file=str(p), base=p.parent, seed=seed))
+        return VSIEvaluator(vsi_case_from_dict(data, file=str(p), base=p.parent, seed=seed,
+                                               db=db))
     from vsikit.optimize.plant_evaluator import PlantEvaluator
 
-    return PlantEvaluator.from_file(p, product=product)
+    return PlantEvaluator.from_file(p, product=product, db=db)

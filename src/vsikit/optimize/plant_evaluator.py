@@ -56,11 +56,13 @@ class PlantEvaluator:
         self.product = product
 
     @classmethod
-    def from_file(cls, path: str | Path, product: str | None = None) -> PlantEvaluator:
-        """Load a plant file with :func:`vsikit.plant.load_flowsheet`."""
+    def from_file(cls, path: str | Path, product: str | None = None,
+                  db: str | None = None) -> PlantEvaluator:
+        """Load a plant file with :func:`vsikit.plant.load_flowsheet` (``db``: the material
+        database of its VSI units' ``material``)."""
         from vsikit.plant import load_flowsheet
 
-        return cls(load_flowsheet(path), product)
+        return cls(load_flowsheet(path, db=db), product)
 
     def parameters(self) -> dict[str, tuple[float | None, float | None]]:
         """Every numeric ``unit.param`` (ranges are checked by the units themselves)."""

@@ -103,7 +103,7 @@ def _get(table: dict[str, Any], key: str, file: str, section: str,
 
 
 def _rock(table: dict[str, Any], base: Path, file: str, seed: int,
-          energy: AnalyticEnergy) -> RockParameters:
+          energy: AnalyticEnergy, db: str | None = None) -> RockParameters:
     """The case's rock: a site calibration, a database record (``material``, through
     :func:`vsikit.materials.use.stored_rock`: in the default convention, checked against
     the case's energy source) with explicit keys overriding its values, or the keys."""
@@ -119,7 +119,7 @@ def _rock(table: dict[str, Any], base: Path, file: str, seed: int,
     if "material" in table and any(k not in table for k in ("f_mat", "e0_min", "alpha")):
         from vsikit.materials.use import stored_rock
 
-        stored = stored_rock(str(table["material"]), energy, allow_energy_mismatch=allow,
+        stored = stored_rock(str(table["material"]), energy, db=db, allow_energy_mismatch=allow,
                              remedy=CASE_REMEDY, field="rock.material", file=file)
         table = {"f_mat": stored.f_mat, "e0_min": stored.e0_min, "alpha": stored.alpha,
                  "beta": tuple(stored.beta), **table}
@@ -157,7 +157,7 @@ CASE_KEYS = {
 
 
 def vsi_case_from_dict(data: dict[str, Any], file: str = "<case>", base: Path | None = None,
-                       seed: int = 0) -> VSICase:
+                       seed: int = 0, db: str | None = None) -> VSICase:
     """Build a :class:`VSICase` from parsed TOML (relative paths resolve against ``base``)."""
     base = Path(file).parent if base is None else base
     v = data.get("vsi")
@@ -177,7 +177,7 @@ def vsi_case_from_dict(data: dict[str, Any], file: str = "<case>", base: Path | 
     kin = ExitKinematics(friction=_get(v, "friction", file, "vsi", REFERENCE_FRICTION),
                          bed_angle_deg=_get(v, "bed_angle_deg", file, "vsi",
                                             REFERENCE_BED_ANGLE_DEG))
-    rock = _rock(data.get("rock", {}), base, file, seed, AnalyticEnergy(kin))
+    rock = _rock(data.get("rock", {}), base, file, seed, AnalyticEnergy(kin), db)
     try:
         crusher = VSICrusher(
             rotor_radius_m=_get(v, "rotor_radius_m", file, "vsi", required=True),
@@ -208,7 +208,7 @@ def vsi_case_from_dict(data: dict[str, Any], file: str = "<case>", base: Path | 
                    name, chamber)
 
 
-def load_vsi_case(path: str | Path, seed: int = 0) -> VSICase:
+def load_vsi_case(path: str | Path, seed: int = 0, db: str | None = None) -> VSICase:
     """Read a VSI case TOML file (format in the module docstring).
 
     >>> from pathlib import Path
@@ -220,4 +220,4 @@ def load_vsi_case(path: str | Path, seed: int = 0) -> VSICase:
     """
     p = Path(path)
     data = load_toml(p, what="case file")
-    return vsi_case_from_dict(data, file=str(p), base=p.parent, seed=seed)
+    return vsi_case_from_dict(data, file=str(p), base=p.parent, seed=seed, db=db)

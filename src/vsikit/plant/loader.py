@@ -51,7 +51,7 @@ class GridExtendedWarning(UserWarning):
     """A plant file without ``[grid]`` got a grid reaching its coarsest feed."""
 
 
-def load_flowsheet(path: str | Path) -> Flowsheet:
+def load_flowsheet(path: str | Path, *, db: str | None = None) -> Flowsheet:
     """Read and validate a plant file; errors name the file, unit and field.
 
     Examples
@@ -74,12 +74,14 @@ def load_flowsheet(path: str | Path) -> Flowsheet:
     """
     p = Path(path)
     data = load_toml(p, what="plant file")
-    return flowsheet_from_dict(data, base_dir=p.parent, file=str(p))
+    return flowsheet_from_dict(data, base_dir=p.parent, file=str(p), db=db)
 
 
 def flowsheet_from_dict(data: Mapping[str, Any], *, base_dir: str | Path = ".",
-                        file: str | None = None) -> Flowsheet:
-    """Build a flowsheet from the parsed content of a plant file."""
+                        file: str | None = None, db: str | None = None) -> Flowsheet:
+    """Build a flowsheet from the parsed content of a plant file; a VSI unit's
+    ``material`` is looked up in the material database ``db`` (``None``: ``$VSIKIT_DB`` or
+    the default file)."""
     for key in data:
         if key not in _TOP_KEYS:
             raise InputError(f"unknown section; expected one of {sorted(_TOP_KEYS)}",
@@ -122,7 +124,7 @@ def flowsheet_from_dict(data: Mapping[str, Any], *, base_dir: str | Path = ".",
         if not isinstance(table, Mapping):
             raise InputError("must be a table [units.NAME] with a type", file=file,
                              field=f"units.{name}")
-        units[name] = _unit_from_table(str(name), dict(table), Path(base_dir), file)
+        units[name] = _unit_from_table(str(name), dict(table), Path(base_dir), file, db)
     raw_conns = data.get("connections", [])
     if not isinstance(raw_conns, list):
         raise InputError("must be a list of 'unit.port -> unit.port' strings", file=file,
@@ -151,7 +153,8 @@ def _connection(item: Any, file: str | None) -> Connection:
                      f"'to', got {item!r}", file=file, field="connections")
 
 
-def _unit_from_table(name: str, table: dict[str, Any], base: Path, file: str | None) -> Unit:
+def _unit_from_table(name: str, table: dict[str, Any], base: Path, file: str | None,
+                     db: str | None = None) -> Unit:
     if not name.isprintable() or any(c.isspace() or c in ".:>\"'\\/" for c in name):
         raise InputError("a unit name may not hold spaces, control characters, quotes, "
                          "slashes, '.', ':' or '>'", file=file, field=f"units.{name!r}")
@@ -180,7 +183,7 @@ def _unit_from_table(name: str, table: dict[str, Any], base: Path, file: str | N
     rock_keys = ("f_mat", "e0_min", "alpha")
     allow = params.pop("allow_energy_mismatch", False) if kind == "vsi" else False
     if kind == "vsi" and "material" in params and any(k not in params for k in rock_keys):
-        looked_up = _material_params(name, params, allow, file)
+        looked_up = _material_params(name, params, allow, file, db)
         params.update({k: v for k, v in looked_up.items() if k not in params})
     if kind == "vsi" and "beta" in params:
         params["beta"] = tuple(float(b) for b in params["beta"])
@@ -220,8 +223,8 @@ def _spec(name: str, raw: Any, file: str | None) -> tuple[SpecLimit, ...]:
     return tuple(out)
 
 
-def _material_params(name: str, params: dict[str, Any], allow: Any,
-                     file: str | None) -> dict[str, Any]:
+def _material_params(name: str, params: dict[str, Any], allow: Any, file: str | None,
+                     db: str | None = None) -> dict[str, Any]:
     """Rock keys of the VSI unit's ``material`` from the material database (``$VSIKIT_DB``),
     through :func:`vsikit.materials.use.stored_rock`: in the default energy convention (a
     legacy rock converted, with a warning) and checked against the unit's energy source
@@ -236,7 +239,7 @@ def _material_params(name: str, params: dict[str, Any], allow: Any,
     energy = _unit_energy(params)
     if energy is None and isinstance(allow, bool):  # a bad energy key: the unit names it
         allow = True
-    rock = stored_rock(str(params["material"]), energy, allow_energy_mismatch=allow,
+    rock = stored_rock(str(params["material"]), energy, db=db, allow_energy_mismatch=allow,
                        remedy="set the unit's friction/bed_angle_deg as calibrated, or "
                               "allow_energy_mismatch = true", warn=energy is not None,
                        field=f"{name}.material", file=file)

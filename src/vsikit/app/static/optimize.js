@@ -14,7 +14,8 @@ function showResult(r) {
   const set = Object.entries(b.settings).map(([k, v]) => `${esc(k)} = <b class="setting">${fmt(v, 2)}</b>`).join(", ");
   document.getElementById("opt-answer").innerHTML = `<h2>Answer</h2><p class="${o.feasible ? "met" : "missed"}">${esc(o.message)}</p>
     <p>${set}</p><p>${fmt(m.specific_energy_kwh_t, 3)} kWh/t, product ${fmt(m.yield_tph, 1)} t/h,
-    filler ${fmt(m.filler_tph, 2)} t/h, P50 ${fmt(m.P50_mm, 2)} mm; ${o.n_evaluations} evaluations in ${fmt(o.elapsed_s, 1)} s</p>`;
+    filler ${fmt(m.filler_tph, 2)} t/h, P50 ${fmt(m.P50_mm, 2)} mm; ${o.n_evaluations} evaluations in ${fmt(o.elapsed_s, 1)} s</p>` +
+    (r.warnings || []).map(w => `<div class="err">warning: ${esc(w)}</div>`).join("");
   const cols = r.sweep.columns, rows = r.sweep.data, v0 = r.variables[0];
   const col = name => rows.map(row => row[cols.indexOf(name)]);
   const x = col(v0);

@@ -9,6 +9,7 @@ function request() {
     rotor_radius_m: parseFloat(document.getElementById("radius").value),
     tip_speed_m_s: parseFloat(document.getElementById("tip-speed").value),
     material: String(rock.id),
+    allow_energy_mismatch: document.getElementById("allow-mismatch").checked,
     feed_rate_tph: isNaN(rate) || rate <= 0 ? null : rate};
 }
 
@@ -43,6 +44,9 @@ async function predict() {
     document.getElementById("kwh").textContent = s.specific_energy_kWh_t === undefined ? "–" : fmt(s.specific_energy_kWh_t, 3);
     document.getElementById("power").textContent = s.power_kW === undefined ? "–" : fmt(s.power_kW, 0);
     document.getElementById("whatif-error").textContent = "";
+    document.getElementById("whatif-warnings").textContent =
+      (s.rock_warnings || []).concat((s.warnings || []).map(w => w.message))
+        .map(w => `warning: ${w}`).join("\n");
     const band = s.passing_band_pct ? [
       {x: s.sieves_mm, y: s.passing_band_pct.low, mode: "lines", name: "90 % band low",
        line: {color: "rgba(192,57,43,0.35)", width: 1}, showlegend: false},
@@ -60,6 +64,7 @@ async function predict() {
     status(`predicted at ${req.tip_speed_m_s} m/s in ${fmt(dt, 0)} ms`);
   } catch (e) {
     document.getElementById("whatif-error").textContent = e.message; status(e.message, true);
+    document.getElementById("whatif-warnings").textContent = "";
   } finally {
     W.busy = false;
     if (W.again) { W.again = false; predict(); }
@@ -84,7 +89,7 @@ document.addEventListener("DOMContentLoaded", async () => {
   for (const id of ["tip-speed", "radius", "feed-rate"]) {
     document.getElementById(id).addEventListener("input", predict);
   }
-  for (const id of ["rock", "feed"]) document.getElementById(id).addEventListener("change", predict);
+  for (const id of ["rock", "feed", "allow-mismatch"]) document.getElementById(id).addEventListener("change", predict);
   document.getElementById("spec").addEventListener("change", async () => { await loadSpec(); predict(); });
   predict();
 });
