@@ -51,7 +51,7 @@ class GridExtendedWarning(UserWarning):
     """A plant file without ``[grid]`` got a grid reaching its coarsest feed."""
 
 
-def load_flowsheet(path: str | Path) -> Flowsheet:
+def load_flowsheet(path: str | Path, *, db: str | None = None) -> Flowsheet:
     """Read and validate a plant file; errors name the file, unit and field.
 
     Examples
@@ -74,12 +74,14 @@ def load_flowsheet(path: str | Path) -> Flowsheet:
     """
     p = Path(path)
     data = load_toml(p, what="plant file")
-    return flowsheet_from_dict(data, base_dir=p.parent, file=str(p))
+    return flowsheet_from_dict(data, base_dir=p.parent, file=str(p), db=db)
 
 
 def flowsheet_from_dict(data: Mapping[str, Any], *, base_dir: str | Path = ".",
-                        file: str | None = None) -> Flowsheet:
-    """Build a flowsheet from the parsed content of a plant file."""
+                        file: str | None = None, db: str | None = None) -> Flowsheet:
+    """Build a flowsheet from the parsed content of a plant file; a VSI unit's
+    ``material`` is looked up in the material database ``db`` (``None``: ``$VSIKIT_DB`` or
+    the default file)."""
     for key in data:
         if key not in _TOP_KEYS:
             raise InputError(f"unknown section; expected one of {sorted(_TOP_KEYS)}",
@@ -122,7 +124,7 @@ def flowsheet_from_dict(data: Mapping[str, Any], *, base_dir: str | Path = ".",
         if not isinstance(table, Mapping):
             raise InputError("must be a table [units.NAME] with a type", file=file,
                              field=f"units.{name}")
-        units[name] = _unit_from_table(str(name), dict(table), Path(base_dir), file)
+        units[name] = _unit_from_table(str(name), dict(table), Path(base_dir), file, db)
     raw_conns = data.get("connections", [])
     if not isinstance(raw_conns, list):
         raise InputError("must be a list of 'unit.port -> unit.port' strings", file=file,
@@ -151,7 +153,8 @@ def _connection(item: Any, file: str | None) -> Connection:
                      f"'to', got {item!r}", file=file, field="connections")
 
 
-def _unit_from_table(name: str, table: dict[str, Any], base: Path, file: str | None) -> Unit:
+def _unit_from_table(name: str, table: dict[str, Any], base: Path, file: str | None,
+                     db: str | None = None) -> Unit:
     if not name.isprintable() or any(c.isspace() or c in ".:>\"'\\/" for c in name):
         raise InputError("a unit name may not hold spaces, control characters, quotes, "
                          "slashes, '.', ':' or '>'", file=file, field=f"units.{name!r}")
@@ -180,8 +183,7 @@ def _unit_from_table(name: str, table: dict[str, Any], base: Path, file: str | N
     rock_keys = ("f_mat", "e0_min", "alpha")
     allow = params.pop("allow_energy_mismatch", False) if kind == "vsi" else False
     if kind == "vsi" and "material" in params and any(k not in params for k in rock_keys):
-        looked_up = _material_params(name, str(params["material"]), file)
-        _check_energy(name, params, looked_up.pop("energy_source"), allow, file)
+        looked_up = _material_params(name, params, allow, file, db)
         params.update({k: v for k, v in looked_up.items() if k not in params})
     if kind == "vsi" and "beta" in params:
         params["beta"] = tuple(float(b) for b in params["beta"])
@@ -221,51 +223,41 @@ def _spec(name: str, raw: Any, file: str | None) -> tuple[SpecLimit, ...]:
     return tuple(out)
 
 
-def _material_params(name: str, material: str, file: str | None) -> dict[str, Any]:
-    """Rock parameters of a named material from the material database (``$VSIKIT_DB``)."""
+def _material_params(name: str, params: dict[str, Any], allow: Any, file: str | None,
+                     db: str | None = None) -> dict[str, Any]:
+    """Rock keys of the VSI unit's ``material`` from the material database (``$VSIKIT_DB``),
+    through :func:`vsikit.materials.use.stored_rock`: in the default energy convention (a
+    legacy rock converted, with a warning) and checked against the unit's energy source
+    (its ``friction``, ``bed_angle_deg`` or ``impact_energy_j_kg``): another source is
+    refused unless the unit sets ``allow_energy_mismatch = true``; then it warns."""
     try:
-        from vsikit.materials import MaterialDatabase
+        from vsikit.materials.use import stored_rock
     except ImportError:
         raise InputError("'material = NAME' needs the material database (vsikit.materials); "
                          "give f_mat, e0_min and alpha instead", file=file,
                          field=f"{name}.material") from None
-    try:
-        with MaterialDatabase.open() as db:
-            rock = db.get(material).params
-    except InputError as exc:
-        raise InputError(exc.message, file=file, field=f"{name}.material") from None
+    energy = _unit_energy(params)
+    if energy is None and isinstance(allow, bool):  # a bad energy key: the unit names it
+        allow = True
+    rock = stored_rock(str(params["material"]), energy, db=db, allow_energy_mismatch=allow,
+                       remedy="set the unit's friction/bed_angle_deg as calibrated, or "
+                              "allow_energy_mismatch = true", warn=energy is not None,
+                       field=f"{name}.material", file=file)
     return {"f_mat": rock.f_mat, "e0_min": rock.e0_min, "alpha": rock.alpha,
-            "beta": tuple(rock.beta), "energy_source": rock.energy_source}
+            "beta": tuple(rock.beta)}
 
 
-def _check_energy(name: str, params: dict[str, Any], rock_source: str | None, allow: Any,
-                  file: str | None) -> None:
-    """Refuse a database rock calibrated under another energy source than the VSI unit's
-    (its ``friction``, ``bed_angle_deg`` or ``impact_energy_j_kg``), unless the unit sets
-    ``allow_energy_mismatch = true``; then warn, naming both."""
-    import warnings
-
-    from vsikit.vsi.crusher import EnergyMismatchWarning
+def _unit_energy(params: dict[str, Any]) -> Any:
+    """The energy source of a VSI unit's keys; ``None`` (the default) when a key is bad
+    (the unit's own checks then name it)."""
     from vsikit.vsi.energy import AnalyticEnergy, FixedEnergy
-    from vsikit.vsi.energy_id import mismatch
     from vsikit.vsi.kinematics import ExitKinematics
 
-    if not isinstance(allow, bool):
-        raise InputError(f"must be true or false, got {allow!r}", file=file,
-                         field=f"{name}.allow_energy_mismatch")
     try:
         energy = params.get("impact_energy_j_kg")
         given: dict[str, Any] = {k: float(params[k]) for k in ("friction", "bed_angle_deg")
                                  if k in params}
-        source: Any = FixedEnergy(float(energy)) if energy is not None else AnalyticEnergy(
+        return FixedEnergy(float(energy)) if energy is not None else AnalyticEnergy(
             ExitKinematics(**given))
     except (InputError, TypeError, ValueError):
-        return  # the unit's own checks name the bad value
-    msg = mismatch(rock_source, source)
-    if msg is None:
-        return
-    if not allow:
-        raise InputError(f"{msg}; set the unit's friction/bed_angle_deg as calibrated, or "
-                         "allow_energy_mismatch = true", file=file, field=f"{name}.material")
-    warnings.warn(EnergyMismatchWarning(f"{name}: {params.get('material')}: {msg}"),
-                  stacklevel=2)
+        return None
