@@ -151,7 +151,8 @@ def engine_alone(run_dir: Path, script: str, ranks: int = 1) -> tuple[float, flo
     engine = LiggghtsEngine()
     child0, t0 = _children_cpu_s(), time.perf_counter()
     subprocess.run(engine.command(script, ranks, "log.lammps", "screen.txt"), cwd=run_dir,
-                   check=True, stdout=subprocess.DEVNULL)
+                   check=True, stdout=subprocess.DEVNULL,
+                   env={**os.environ, **engine.environment()})
     wall, cpu = time.perf_counter() - t0, _children_cpu_s() - child0
     return wall, cpu, _particle_steps((run_dir / "log.lammps").read_text())
 

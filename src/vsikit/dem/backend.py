@@ -58,6 +58,10 @@ class Engine(Protocol):
         """The engine's error lines in a log or screen text."""
         ...
 
+    def environment(self) -> dict[str, str]:
+        """Variables to add to the environment the engine starts in."""
+        ...
+
 
 class LiggghtsEngine:
     """LIGGGHTS-PUBLIC 3.8 (Debian package ``liggghts``) under OpenMPI's ``mpirun``.
@@ -95,6 +99,18 @@ class LiggghtsEngine:
         cmd += ["--oversubscribe"] if n_ranks > (os.cpu_count() or 1) else []
         return [*cmd, self.executable, "-in", str(script), "-log", str(log),
                 "-screen", str(screen)]
+
+    def environment(self) -> dict[str, str]:
+        """Open MPI's wait between TERM and KILL for ranks being stopped, set to 0 unless
+        the user set it: a rank that calls ``MPI_Abort`` on an engine error (such as the
+        feed's fix refused on a restart file, once a run) otherwise keeps ``mpirun`` 2 s
+        longer here (2.9 s against 0.9 s). Other MPIs ignore the variable.
+
+        >>> LiggghtsEngine().environment().get("OMPI_MCA_odls_base_sigkill_timeout", "set")
+        '0'
+        """
+        key = "OMPI_MCA_odls_base_sigkill_timeout"
+        return {} if key in os.environ else {key: "0"}
 
     def error_lines(self, text: str) -> list[str]:
         """Lines starting with ``ERROR`` (the engine's own messages), without duplicates.

@@ -62,8 +62,10 @@ def _die_with_parent(parent: int) -> Callable[[], None] | None:
     return hook
 
 
-def spawn(cmd: list[str], cwd: Path, out: IO[bytes] | IO[str]) -> subprocess.Popen:
-    """Start ``cmd`` in ``cwd`` in its own process group, ended when this process dies.
+def spawn(cmd: list[str], cwd: Path, out: IO[bytes] | IO[str],
+          env: dict[str, str] | None = None) -> subprocess.Popen:
+    """Start ``cmd`` in ``cwd`` in its own process group, ended when this process dies;
+    ``env``: variables added to this process's environment for it.
 
     The child starts with the stop signals unblocked, even when the caller holds them
     (:func:`signals_held`)."""
@@ -76,7 +78,8 @@ def spawn(cmd: list[str], cwd: Path, out: IO[bytes] | IO[str]) -> subprocess.Pop
             die()
 
     return subprocess.Popen(cmd, cwd=cwd, stdout=out, stderr=subprocess.STDOUT,
-                            start_new_session=True, preexec_fn=child)
+                            start_new_session=True, preexec_fn=child,
+                            env={**os.environ, **env} if env else None)
 
 
 #: Depth of nested :func:`signals_held` blocks, and a stop signal that arrived inside one.

@@ -122,7 +122,7 @@ class SegmentEngine:
             # hooks (printed, then lost): it waits until the engine is started and
             # recorded, and then stops it through the caller's ``stop``
             with signals_held():
-                self._proc = spawn(cmd, self.run_dir, self._out)
+                self._proc = spawn(cmd, self.run_dir, self._out, self.engine.environment())
                 self.lock.record_engine(self._proc.pid)
                 self._t0 = time.perf_counter()
         except BaseException:
