@@ -242,17 +242,26 @@ def input_script(case: Case, meshes: list[Mesh], restart_file: str | None = None
 
 def segment_ends(case: Case) -> list[int]:
     """Last step of each segment the runner runs the engine in: the restart steps and the
-    last step (the channel stage: one segment).
+    last step (the channel stage: one segment). A last segment shorter than half a restart
+    interval is joined to the one before: a run of a whole number of intervals would
+    otherwise end with a segment of a few steps (the time step rounds the interval to
+    whole steps), which costs a restart file and a restart for nothing.
 
     >>> from vsikit.dem.case import case_from_dict
     >>> case = case_from_dict({"run": {"simulated_time_s": 0.025}})
     >>> segment_ends(case)[:2], segment_ends(case)[-1] == case.n_steps
     ([5025, 10050], True)
+    >>> case = case_from_dict({"run": {"simulated_time_s": 0.04}})
+    >>> case.n_steps, segment_ends(case)
+    (20106, [5025, 10050, 15075, 20106])
     """
     if case.stage == "channel":
         return [case.n_steps]
     every = case.every(case.run.restart_interval_s)
-    return [*range(every, case.n_steps, every), case.n_steps]
+    ends = [*range(every, case.n_steps, every)]
+    if ends and case.n_steps - ends[-1] < every / 2:
+        ends.pop()
+    return [*ends, case.n_steps]
 
 
 def segment_folder(start_step: int) -> str:
