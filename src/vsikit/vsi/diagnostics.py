@@ -63,12 +63,17 @@ class ModelWarning:
         return {"code": self.code, "message": self.message, **self.details}
 
 
+def _mass_shares(feed: PSD) -> np.ndarray:
+    """The feed's class fractions scaled to sum to 1 (all zero for an empty feed)."""
+    return feed.fractions / max(float(feed.fractions.sum()), 1e-300)
+
+
 def saturation_warning(vsi: VSICrusher, feed: PSD, tip_speed_m_s: float | None = None
                        ) -> ModelWarning | None:
     """Warn when classes with ``S > 0.99`` hold more than half of the feed mass."""
     v = vsi.tip_speed_m_s if tip_speed_m_s is None else float(tip_speed_m_s)
     s = vsi.selections(feed.grid, [v])[0][0]
-    f = feed.fractions / max(float(feed.fractions.sum()), 1e-300)
+    f = _mass_shares(feed)
     sat = s > SATURATED_S
     share = float(f[sat].sum())
     if share <= SATURATED_MASS_SHARE:
@@ -90,7 +95,7 @@ def no_breakage_warning(vsi: VSICrusher, feed: PSD, tip_speed_m_s: float | None 
     """Warn when less than :data:`NO_BREAKAGE_SHARE` of the feed mass is selected (by any of
     the impacts) at this tip speed: the product is then the feed."""
     v = vsi.tip_speed_m_s if tip_speed_m_s is None else float(tip_speed_m_s)
-    f = feed.fractions / max(float(feed.fractions.sum()), 1e-300)
+    f = _mass_shares(feed)
     unbroken = np.ones_like(f)
     for s in vsi.selections(feed.grid, [v]):
         unbroken *= 1.0 - s[0]
