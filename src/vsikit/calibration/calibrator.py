@@ -5,10 +5,9 @@ with ``params_`` (:class:`~vsikit.breakage.RockParameters`), ``stderr_`` (standa
 errors from the Jacobian) and ``result_`` (:class:`CalibrationResult`).
 
 The search is bounded least squares (``scipy.optimize.least_squares``, trust-region
-reflective) in the transformed space of :mod:`vsikit.calibration.parameters`, started
-from the best few points of a Latin hypercube drawn with ``seed`` plus the documented
-default start; ``optimizer="de"`` runs differential evolution first and polishes with
-least squares. Both are deterministic for a given seed.
+reflective) in the space of :mod:`vsikit.calibration.parameters`, from the best points of
+a Latin hypercube (``seed``) and the default start; ``optimizer="de"`` runs differential
+evolution first. Both are deterministic for a given seed.
 
 By default the fit is a MAP estimate with the Gaussian prior of the site's rock type
 (:mod:`vsikit.calibration.prior`): the residuals get one prior row per varied parameter,
@@ -17,9 +16,8 @@ a refinement with the estimate). Standard errors and the covariance are the Lapl
 approximation of the posterior, ``(J'J / s^2 + P)^-1`` with ``P`` the prior precision.
 Before fitting, the sensitivity of the passing curves to each parameter (the largest
 change of % passing for a one-prior-SD step) says which parameters the cuts determine;
-after it, ``result_.determination`` gives each parameter's 90 % interval in the fitted
-space, its shrinkage (posterior SD / prior SD) and whether the cuts or the prior set it,
-and ``result_.derived`` the quantities the cuts fix (:mod:`vsikit.calibration.identify`).
+after it, ``result_.determination`` gives each parameter's 90 % interval, shrinkage and
+source (cuts or prior), ``result_.derived`` what the cuts fix (:mod:`.identify`).
 
 Examples
 --------
@@ -48,12 +46,8 @@ from scipy.stats import qmc
 from vsikit.breakage.appearance import Appearance, CubicAppearance
 from vsikit.breakage.params import RockParameters
 from vsikit.breakage.uncertainty import ParameterUncertainty
+from vsikit.calibration import identify
 from vsikit.calibration.diagnose import diagnose, jacobian, sensitivity_pct
-from vsikit.calibration.identify import (
-    breakage_quantities,
-    parameter_determination,
-    principal_directions,
-)
 from vsikit.calibration.parameters import (
     APPEARANCE_NAMES,
     DEFAULT_VARY_CUBIC,
@@ -62,45 +56,19 @@ from vsikit.calibration.parameters import (
     ParameterSpace,
 )
 from vsikit.calibration.prior import Prior, table3_prior
-from vsikit.calibration.problem import CalibrationProblem, rock_and_appearance
+from vsikit.calibration.problem import (
+    MIN_RESIDUAL_SD_PCT,
+    CalibrationProblem,
+    Posterior,
+    rock_and_appearance,
+)
 from vsikit.calibration.result import CalibrationResult
-from vsikit.calibration.site import BeltCut
+from vsikit.calibration.site import BeltCut, unique_labels
 from vsikit.errors import InputError
 from vsikit.psd.distribution import PSD
 from vsikit.vsi.bands import BAND_LEVEL, N_DRAWS, prediction_bands
 from vsikit.vsi.crusher import VSICrusher
 from vsikit.vsi.energy import AnalyticEnergy, EnergySource
-
-#: Floor of the residual standard deviation used to weight the prior (%-points).
-MIN_RESIDUAL_SD_PCT = 0.05
-
-
-class _Posterior:
-    """Data residuals plus the prior's rows, with the interface the search uses."""
-
-    def __init__(self, prob: CalibrationProblem, prior: Prior | None, sigma_pct: float) -> None:
-        self.prob, self.prior, self.sigma_pct = prob, prior, sigma_pct
-        self.space = prob.space
-
-    def residuals(self, z: NDArray[np.float64]) -> NDArray[np.float64]:
-        r = self.prob.residuals(z)
-        if self.prior is None:
-            return r
-        return np.concatenate([r, self.prior.rows(self.space.names, z, self.sigma_pct)])
-
-    def objective(self, z: NDArray[np.float64]) -> float:
-        r = self.residuals(z)
-        return float(r @ r)
-
-
-def _unique_labels(cuts: Sequence[BeltCut]) -> list[str]:
-    out: list[str] = []
-    for c in cuts:
-        lab, k = c.label, 2
-        while lab in out:
-            lab, k = f"{c.label} ({k})", k + 1
-        out.append(lab)
-    return out
 
 
 class Calibrator:
@@ -286,7 +254,7 @@ class Calibrator:
             raise InputError("nothing to fit: every parameter is held", field="vary")
         names = prob.space.names
         sensitivity = sensitivity_pct(prob, self.prior, messages)
-        post = _Posterior(prob, self.prior, 1.0)
+        post = Posterior(prob, self.prior, 1.0)
         z, n_starts, success = self._search(post)
         res = prob.residuals(z)
         n, p = res.size, z.size
@@ -331,17 +299,17 @@ class Calibrator:
         prior_sd = self._prior_sd(names)
         prior_mean = [self.prior.mean.get(nm, np.nan) if self.prior is not None else np.nan
                       for nm in names]
-        det = {nm: parameter_determination(nm, float(z[k]), float(se_z[k]),
+        det = {nm: identify.parameter_determination(nm, float(z[k]), float(se_z[k]),
                                            float(prior_sd[k]), float(prior_mean[k]))
                for k, nm in enumerate(names)}
         diag = diagnose(prob, z, det, corr, dof)
         messages += diag[0]
         finite = bool(np.all(np.isfinite(cov_z)))
         cov64 = np.asarray(cov_z, dtype=np.float64)
-        directions = principal_directions(names, cov64, prior_sd) if finite else []
-        derived = breakage_quantities(prob, z, cov64, prior_sd) \
+        directions = identify.principal_directions(names, cov64, prior_sd) if finite else []
+        derived = identify.breakage_quantities(prob, z, cov64, prior_sd) \
             if finite and {"f_mat", "e0_min", "alpha"} <= set(values) else []
-        labels = _unique_labels(cuts)
+        labels = unique_labels(cuts)
         resm = prob.residual_matrix(z)
         resd = {lab: np.where(prob.masks[i], resm[i], np.nan) for i, lab in enumerate(labels)}
         rms = dict(zip(labels, (float(v) for v in prob.rms_per_cut(z)), strict=True))

@@ -22,6 +22,7 @@ from vsikit.breakage.appearance import (
 )
 from vsikit.breakage.params import RockParameters
 from vsikit.calibration.parameters import ParameterSpace
+from vsikit.calibration.prior import Prior
 from vsikit.calibration.site import BeltCut
 from vsikit.errors import InputError
 from vsikit.vsi.crusher import VSICrusher
@@ -129,3 +130,26 @@ class CalibrationProblem:
         res = self.residual_matrix(z)
         n = np.maximum(self.masks.sum(axis=1), 1)
         return np.sqrt((res**2).sum(axis=1) / n)
+
+
+#: Floor of the residual standard deviation used to weight the prior (%-points).
+MIN_RESIDUAL_SD_PCT = 0.05
+
+
+class Posterior:
+    """A problem's data residuals plus the prior's rows (one per varied parameter, weighted
+    with the residual SD ``sigma_pct``, %-points), with the interface the search uses."""
+
+    def __init__(self, prob: CalibrationProblem, prior: Prior | None, sigma_pct: float) -> None:
+        self.prob, self.prior, self.sigma_pct = prob, prior, sigma_pct
+        self.space = prob.space
+
+    def residuals(self, z: NDArray[np.float64]) -> NDArray[np.float64]:
+        r = self.prob.residuals(z)
+        if self.prior is None:
+            return r
+        return np.concatenate([r, self.prior.rows(self.space.names, z, self.sigma_pct)])
+
+    def objective(self, z: NDArray[np.float64]) -> float:
+        r = self.residuals(z)
+        return float(r @ r)

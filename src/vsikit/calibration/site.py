@@ -32,6 +32,7 @@ import difflib
 import re
 import tomllib
 import warnings
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -381,3 +382,14 @@ def load_site(path: str | Path) -> Site:
     radius 0.05 - 2 m, tip speed 5 - 150 m/s), which are usually unit mistakes.
     """
     return _SiteReader(Path(path)).read()
+
+
+def unique_labels(cuts: Sequence[BeltCut]) -> list[str]:
+    """The cuts' labels, a repeated one numbered: ``60 m/s``, ``60 m/s (2)``."""
+    out: list[str] = []
+    for c in cuts:
+        lab, k = c.label, 2
+        while lab in out:
+            lab, k = f"{c.label} ({k})", k + 1
+        out.append(lab)
+    return out

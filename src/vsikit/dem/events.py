@@ -52,8 +52,7 @@ class EventParser:
     Parameters
     ----------
     run_dir:
-        The run folder (dumps are read from ``run_dir/dumps``, or from the folder set in
-        :attr:`dump_dir`: the runner reads each segment's own).
+        The run folder (dumps are read from ``dump_dir``, ``run_dir/dumps`` at first).
     mesh_kinds:
         Event kind of each mesh id, e.g. ``{0: "particle-rotor", 1: "particle-bed"}``.
     time_step_s:
@@ -289,8 +288,7 @@ class EventParser:
         ``workers`` > 1, batches are parsed in a :class:`~vsikit.dem.dump_batches.BatchPool`
         and taken in order.
         """
-        found = [f for f in complete_dumps(str(self.dump_dir), final)
-                 if f[3] not in self._parsed]
+        found = [f for f in complete_dumps(str(self.dump_dir), final) if f[3] not in self._parsed]
         batches = batches_of(found, self.batch_files, self.batch_bytes)
         if self.workers > 1 and len(batches) > 1 and self._pool is None:
             self._pool = BatchPool(self.workers, self.exit_radius_m)
