@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -347,3 +348,57 @@ def test_a_signal_stops_the_engine_and_leaves_a_resumable_folder(
     assert signal.getsignal(sig) is not None  # the handler is put back
     res = run_case(run_dir, engine=FakeEngine(), poll_s=0.01)
     assert res.status == "complete" and _keys(run_dir) == reference
+
+
+def test_a_complete_run_with_a_damaged_event_table_is_named(run_dir: Path) -> None:
+    run_case(run_dir, engine=FakeEngine(), poll_s=0.01)
+    table = run_dir / "events.parquet"
+    table.write_bytes(table.read_bytes()[:200])
+    out = CliRunner().invoke(app, ["dem", "run", str(run_dir)])
+    assert out.exit_code == 2, out.output
+    assert "events.parquet" in out.output and "vsikit dem repair" in out.output
+    assert "already complete" not in out.output
+
+
+def test_a_wall_limit_shorter_than_a_segment_says_so_and_zero_is_refused(
+        run_dir: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    from vsikit.dem import runner
+
+    monkeypatch.setattr(runner, "default_engine", SlowEngine)
+    out = CliRunner().invoke(app, ["dem", "run", str(run_dir), "--max-wall-s", "0.5"])
+    assert out.exit_code == 0, out.output
+    assert "interrupted: 0 steps" in out.output
+    assert "warning: no segment finished within --max-wall-s 0.5 s" in out.output
+    assert not _working_in(run_dir)
+    out = CliRunner().invoke(app, ["dem", "run", str(run_dir), "--max-wall-s", "0"])
+    assert out.exit_code == 2 and "option '--max-wall-s': must be more than 0 s" in out.output
+
+
+def test_resuming_on_another_rank_count_warns_and_is_recorded(run_dir: Path) -> None:
+    assert run_case(run_dir, engine=FakeEngine(), poll_s=0.01, until_step=10_000).status \
+        == "interrupted"
+    with pytest.warns(UserWarning, match=re.escape(
+            "resuming on 2 rank(s) a run that ran on 1 up to step 10050")):
+        res = run_case(run_dir, engine=FakeEngine(), poll_s=0.01, n_ranks=2)
+    assert res.status == "complete"
+    assert read_status(run_dir)["rank_changes"] == [{"step": 10050, "from": 1, "to": 2}]
+
+
+class KilledRankEngine(FakeEngine):
+    """Acts as mpirun does when the out-of-memory killer ends a rank."""
+
+    def command(self, script: str | Path, n_ranks: int, log: str | Path,
+                screen: str | Path) -> list[str]:
+        banner = ("print('Primary job  terminated normally, but 1 process returned'); "
+                  "print('mpirun noticed that process rank 0 with PID 0 on node vm exited on "
+                  "signal 9 (Killed).'); raise SystemExit(137)")
+        return [sys.executable, "-c", banner]
+
+
+def test_a_killed_rank_is_named_plainly(run_dir: Path) -> None:
+    from vsikit.dem.backend import EngineRunError
+
+    with pytest.raises(EngineRunError, match=re.escape(
+            "the engine stopped: engine rank 0 was killed by signal 9 (SIGKILL, e.g. out of "
+            "memory)")):
+        run_case(run_dir, engine=KilledRankEngine(), poll_s=0.01)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import signal
 import sys
+import time
 from pathlib import Path
 from typing import Annotated
 
@@ -11,6 +12,10 @@ import typer
 
 from vsikit.cli import dem_campaign
 from vsikit.cli.common import emit_json, fail, user_errors
+from vsikit.errors import InputError
+
+#: Seconds between progress lines when stderr is not a terminal (a batch job's log).
+PROGRESS_EVERY_S = 30.0
 
 app = typer.Typer(help="DEM of the VSI on LIGGGHTS: build, run, analyse, energy tables.",
                   no_args_is_help=True)
@@ -73,10 +78,24 @@ signal, the command exits with 128 + the signal's number.
     with user_errors():
         from vsikit.dem.runner import Progress, run_case
 
+        if max_wall_s == 0:
+            raise InputError("must be more than 0 s (0 would stop before anything runs)",
+                             field="--max-wall-s")
+        tty = sys.stderr.isatty()
+        shown = {"any": False, "at": -1e9}
+
         def show(p: Progress) -> None:
-            if not as_json:
+            if as_json:
+                return
+            if tty:  # one line, redrawn
                 sys.stderr.write("\r" + p.line() + " " * 4)
-                sys.stderr.flush()
+            elif time.monotonic() - shown["at"] >= PROGRESS_EVERY_S:  # a batch log
+                sys.stderr.write(p.line() + "\n")
+                shown["at"] = time.monotonic()
+            else:
+                return
+            shown["any"] = True
+            sys.stderr.flush()
 
         from vsikit.dem.process import Interrupted
 
@@ -87,8 +106,15 @@ signal, the command exits with 128 + the signal's number.
             typer.echo(f"interrupted by {signal.Signals(exc.signum).name} before the engine "
                        "started", err=True)
             raise typer.Exit(exc.exit_code) from None
-        if not as_json:
-            sys.stderr.write("\n")
+        finally:
+            if shown["any"] and tty:
+                sys.stderr.write("\n")  # whatever follows starts on a line of its own
+        if (res.status == "interrupted" and res.signal is None
+                and res.steps == (res.resumed_from_step or 0)):
+            typer.echo(f"warning: no segment finished within --max-wall-s {max_wall_s:g} s: "
+                       f"the next call starts again from step {res.steps}; give a limit "
+                       "above one segment's wall time (the case's restart_interval_s of "
+                       "simulated time)", err=True)
         if as_json:
             emit_json(res.as_dict())
         elif res.status == "already complete":

@@ -222,6 +222,21 @@ def resume_point(run_dir: Path) -> Checkpoint:
     return newest
 
 
+def complete_events(run_dir: Path, status: dict) -> int:
+    """The events of a complete run, checked: ``events.parquet`` must be readable and hold
+    the rows the status counts; else a :class:`RunFolderError` that names it."""
+    path = run_dir / "events.parquet"
+    try:
+        rows = pq.read_metadata(path).num_rows
+    except (OSError, pa.ArrowException) as exc:
+        raise RunFolderError(path, "the event table of this complete run cannot be read "
+                             f"({type(exc).__name__})") from None
+    if "n_events" in status and rows != int(status["n_events"]):
+        raise RunFolderError(path, f"holds {rows} events, the status says "
+                             f"{int(status['n_events'])}")
+    return rows
+
+
 def discard_after(run_dir: Path, cp: Checkpoint, keep_end: int | None = None) -> None:
     """Remove what segments after ``cp`` left: unfinished parts, later checkpoints, marks
     and dumps; with ``keep_end``, the mark of the segment from ``cp`` to ``keep_end`` and its

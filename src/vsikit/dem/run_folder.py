@@ -86,6 +86,9 @@ def check_run_dir_target(run_dir: Path, inside: str | Path | None = None) -> Non
 def load_run(run_dir: str | Path) -> Case:
     """The case of a run folder."""
     path = Path(run_dir) / "case.toml"
+    if not Path(run_dir).exists():
+        raise InputError("no such folder, so not a vsikit DEM run folder: build one with "
+                         "'vsikit dem build CASE.toml -o RUN'", file=str(run_dir))
     if not path.exists():
         raise InputError("not a vsikit DEM run folder (no case.toml): build it with "
                          "'vsikit dem build CASE.toml'", file=str(run_dir))

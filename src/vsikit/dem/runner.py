@@ -23,9 +23,11 @@ from __future__ import annotations
 
 import json
 import math
+import re
 import shutil
 import signal
 import time
+import warnings
 from collections.abc import Callable
 from pathlib import Path
 
@@ -50,6 +52,8 @@ __all__ = ["ParserFailedError", "Progress", "RunResult", "build_run", "load_run"
            "run_case"]
 
 _FEED_ENDED = "'start' step can not be before current step"
+#: mpirun's words for a rank that died of a signal.
+_RANK_KILLED = re.compile(r"process rank (\d+) with PID \d+ on node \S+ exited on signal (\d+)")
 
 
 class _WallLimit(Exception):
@@ -92,9 +96,9 @@ def run_case(run_dir: str | Path, n_ranks: int = 1, max_wall_s: float | None = N
     with RunLock(run_dir) as lock, SignalGuard():
         status = read_status(run_dir)
         if status.get("status") == "complete" and not force:
+            n_events = cps.complete_events(run_dir, status)
             return RunResult("already complete", int(status.get("last_step", case.n_steps)),
-                             int(status.get("n_events", 0)), int(status.get("n_dumps", 0)),
-                             0.0, 0.0, None)
+                             n_events, int(status.get("n_dumps", 0)), 0.0, 0.0, None)
         if not force:
             cps.resume_point(run_dir)  # a damaged folder is named before anything starts
         engine.require()
@@ -165,6 +169,16 @@ class _Run:
         if state:
             self.parser.restore(state)
         resumed = cp.step or None
+        before = read_status(run_dir).get("n_ranks")
+        if resumed and before is not None and int(before) != self.n_ranks:
+            warnings.warn(f"{run_dir}: resuming on {self.n_ranks} rank(s) a run that ran on "
+                          f"{before} up to step {cp.step}: the engine is deterministic for one "
+                          "rank count only, so the events after that step will not equal an "
+                          f"uninterrupted run's on either count (resume with --np {before} "
+                          "for that)", stacklevel=2)
+            write_status(run_dir, {"rank_changes": [
+                *read_status(run_dir).get("rank_changes", []),
+                {"step": cp.step, "from": int(before), "to": self.n_ranks}]})
         write_status(run_dir, {"status": "running", "n_ranks": self.n_ranks,
                                 "resumed_from_step": resumed, "last_step": cp.step,
                                 "n_events": cp.n_events, "signal": None, "errors": None})
@@ -322,6 +336,13 @@ class _Run:
             (log.read_text(errors="replace") if log.exists() else "") + "\n" + out)
         tail = out.splitlines()[-5:]
         killed = (f" (killed by signal {-rc}: out of memory?)" if rc < 0 else "")
+        rank = _RANK_KILLED.search(out)
+        if rank and not errors:  # mpirun's banner for a rank that died: say it plainly
+            sig = int(rank.group(2))
+            name = signal.Signals(sig).name if sig in signal.Signals._value2member_map_ \
+                else str(sig)
+            killed, tail = "", [f"engine rank {rank.group(1)} was killed by signal {sig} "
+                                f"({name}{', e.g. out of memory' if sig == 9 else ''})"]
         last = read_status(self.run_dir).get("last_step", start)
         raise EngineRunError("the engine stopped" + killed + ": "
                              + " | ".join(errors or tail or ["it ended without finishing "
