@@ -50,15 +50,19 @@ def build_energy_source(
     J/kg and ``--dem-kinds``, or ``mean``) applied to an ``--energy-table``
     (:meth:`vsikit.dem.energy_table.EnergyTable.using`).
 
-    >>> build_energy_source(None, None, None, dem_statistic="mean")
+    >>> build_energy_source(None, None, None, dem_statistic="mean")  # doctest: +ELLIPSIS
     Traceback (most recent call last):
     ...
-    vsikit.errors.InputError: field 'dem_statistic': --dem-statistic needs --energy-table
+    vsikit.errors.InputError: field 'dem_statistic': --dem-statistic needs --energy-table ...
     """
     from vsikit.vsi.energy import energy_source
 
     if dem_statistic is not None and energy_table is None:
-        raise InputError("--dem-statistic needs --energy-table", field="dem_statistic")
+        from vsikit.data import reference_energy_table_path
+
+        raise InputError("--dem-statistic needs --energy-table (vsikit's reference table is "
+                         f"{reference_energy_table_path()}; 'vsikit dem table' makes one from "
+                         "your runs)", field="dem_statistic")
     if dem_statistic is not None and dem_statistic not in DEM_STATISTICS:
         raise InputError(f"must be one of {', '.join(DEM_STATISTICS)}, got {dem_statistic!r}",
                          field="dem_statistic")

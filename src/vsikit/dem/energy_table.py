@@ -227,7 +227,8 @@ class EnergyTable:
             warnings.warn(EnergyTableExtrapolation(
                 f"classes of representative size {names} mm lie outside the energy table's "
                 f"sizes {lo * 1000:g} - {hi * 1000:g} mm: they get the nearest size's energies "
-                "(allow_extrapolation=True accepts this without a warning)"), stacklevel=4)
+                "(allow_extrapolation=True, on the command line --allow-extrapolation, "
+                "accepts this without a warning)"), stacklevel=4)
         return _bracket(np.log(x), np.log(self.diameters_m))
 
     def scaled_at(self, tip_speeds_m_s: NDArray[np.float64]) -> NDArray[np.float64]:

@@ -17,6 +17,8 @@ Examples
 from __future__ import annotations
 
 import builtins
+import difflib
+import unicodedata
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from types import TracebackType
@@ -181,8 +183,10 @@ class MaterialDatabase:
             if not hits:
                 hits = [r for r in records if r.name.casefold() == key.casefold()]
         if len(hits) != 1:
+            near = similar_names(str(name_or_id), [r.name for r in records])
+            hint = f"; did you mean {' or '.join(repr(n) for n in near)}?" if near else ""
             raise InputError(f"no rock named or numbered {str(name_or_id)!r} in {self.url} "
-                             "('vsikit materials list' shows them)", field="material")
+                             f"('vsikit materials list' shows them){hint}", field="material")
         return hits[0]
 
     def find(self, rock_type: str, top_size_mm: float | None = None, *,
@@ -287,3 +291,29 @@ class MaterialDatabase:
             return run_write(self._engine, work)
         except SQLAlchemyError as exc:
             raise DatabaseError(f"{self.url}: {getattr(exc, 'orig', exc)}") from exc
+
+
+def _plain(text: str) -> str:
+    """Lower case without accents: ``Källered`` -> ``kallered``."""
+    decomposed = unicodedata.normalize("NFKD", text.casefold())
+    return "".join(c for c in decomposed if not unicodedata.combining(c))
+
+
+def similar_names(key: str, names: list[str], most: int = 3) -> list[str]:
+    """Names a mistyped ``key`` may have meant: those that contain it (accents and case
+    aside), else the closest by spelling.
+
+    >>> similar_names("kallered", ["Granite, Källered (16 mm)", "Diabase, Ubbarp (19 mm)"])
+    ['Granite, Källered (16 mm)']
+    >>> similar_names("Diabse, Ubbarp (19 mm)", ["Diabase, Ubbarp (19 mm)"])
+    ['Diabase, Ubbarp (19 mm)']
+    """
+    plain = _plain(key.strip())
+    if not plain:
+        return []
+    inside = [n for n in names if plain in _plain(n)]
+    if inside:
+        return inside[:most]
+    by_plain = {_plain(n): n for n in names}
+    return [by_plain[m] for m in difflib.get_close_matches(plain, list(by_plain), n=most,
+                                                          cutoff=0.6)]
