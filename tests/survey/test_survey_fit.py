@@ -77,3 +77,28 @@ def test_units_whose_streams_are_not_determined_are_not_fitted() -> None:
     assert any("jaw not fitted" in m and "rom.out" in m for m in fit.messages)
     with pytest.raises(InputError, match="fittable"):
         fit_survey(rec, ["belt1"])
+
+
+def test_the_fit_check_passes_a_right_model_and_flags_a_misfit() -> None:
+    from vsikit.survey import example_survey
+    from vsikit.survey.fit import CONSISTENT_SD, TOLERANCE_PASSING_PCT, TOLERANCE_TPH_PCT, compare
+
+    # the survey's own generator: whatever the noise draws, the fitted plant is consistent
+    # (seeds 0, 4 and 6 miss the stated 2 % / 4 %-point tolerance, by chance)
+    missed, fits = 0, {}
+    for seed in range(10):
+        rec = reconcile(example_survey(seed=seed))
+        fits[seed] = fit = fit_survey(rec)
+        assert fit.check["consistent"] and fit.check["within_errors"], (seed, fit.check)
+        missed += not fit.check["within_tolerance"]
+        assert max(fit.check["max_tph_dev_sd"], fit.check["max_passing_dev_sd"]) < CONSISTENT_SD
+    assert missed >= 1  # the case the error-model test is there for
+    # a plant 30 % off in the VSI's E0_min, or 15 % off in the screen's cut size, misfits
+    fit = fits[0]
+    vsi_e0 = fit.units["vsi"].settings["vsi.e0_min"]
+    d50 = fit.units["screen"].settings["screen.d50_mm"]
+    for wrong in ({"vsi.e0_min": 1.3 * vsi_e0}, {"screen.d50_mm": [1.15 * d for d in d50]}):
+        check = compare(fit.reconciliation, fit.flowsheet.with_settings(wrong),
+                        TOLERANCE_TPH_PCT, TOLERANCE_PASSING_PCT)
+        assert not check["consistent"], (wrong, check)
+        assert max(check["max_tph_dev_sd"], check["max_passing_dev_sd"]) > 1.5 * CONSISTENT_SD

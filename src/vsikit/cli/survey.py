@@ -133,13 +133,17 @@ def fit_cmd(
                    f"{chk['max_tph_dev_pct_of_feed']:.2f} % of the feed (tolerance "
                    f"{chk['tolerance_tph_pct']:g} %), % passing within "
                    f"{chk['max_passing_dev_pct']:.2f} %-points (tolerance "
-                   f"{chk['tolerance_passing_pct']:g})")
+                   f"{chk['tolerance_passing_pct']:g}); at most "
+                   f"{max(chk['max_tph_dev_sd'], chk['max_passing_dev_sd']):.2f} SDs of the "
+                   f"reconciled values (limit {chk['consistent_sd']:g}): "
+                   + ("consistent with the survey" if chk["consistent"] else
+                      "the fitted plant misfits the survey"))
         for msg in fit.messages:
             typer.echo(f"note: {msg}")
         for key in ("plant_file", "report"):
             if key in result:
                 typer.echo(f"{key.replace('_', ' ')} written to {result[key]}")
-    if not fit.check["within_tolerance"]:
+    if not fit.check["consistent"]:
         raise typer.Exit(EXIT_NOT_MET)
 
 

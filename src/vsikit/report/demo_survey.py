@@ -84,7 +84,11 @@ def add_fit_section(rep: Report, fit: SurveyFit, key: str) -> Section:
                   f"feed in flow and {chk['max_passing_dev_pct']:.2f} %-points in % passing "
                   f"(stated tolerance: {chk['tolerance_tph_pct']:g} % and "
                   f"{chk['tolerance_passing_pct']:g} %-points; "
-                  f"{'within' if chk['within_tolerance'] else 'NOT within'}).")
+                  f"{'within' if chk['within_tolerance'] else 'NOT within'}), at most "
+                  f"{max(chk['max_tph_dev_sd'], chk['max_passing_dev_sd']):.2f} standard "
+                  f"deviations of the reconciled values (limit {chk['consistent_sd']:g}): "
+                  + ("consistent with the survey." if chk["consistent"] else
+                     "the fitted plant misfits the survey."))
     for msg in fit.messages:
         sec.note(msg)
     return sec

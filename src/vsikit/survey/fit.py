@@ -60,6 +60,15 @@ from vsikit.survey.result import Reconciliation
 #: the worst of a few hundred values: a larger deviation is a model that misfits.
 TOLERANCE_TPH_PCT = 2.0
 TOLERANCE_PASSING_PCT = 4.0
+#: A fitted plant outside the stated tolerances is still consistent with the survey when
+#: every deviation is within this many standard deviations of its reconciled value: over
+#: the ~135 determined values of the example surveys, a model that is right (the survey's
+#: own generator, seeds 0 - 9) deviates by at most 3.6 SD, and 4 SD passes by chance with
+#: a probability of about 1 % over that many independent values.
+CONSISTENT_SD = 4.0
+#: Floors of the reconciled SDs in that test (% of the feed, %-points), so that a value
+#: the reconciliation fixed exactly does not make any deviation infinitely many SDs.
+SD_FLOOR_TPH_PCT, SD_FLOOR_PASSING_PCT = 0.1, 0.1
 
 
 @dataclass(frozen=True, eq=False)
@@ -228,25 +237,37 @@ def _fitted_flowsheet(rec: Reconciliation, fits: dict[str, UnitFit], messages: l
 
 def compare(rec: Reconciliation, fs: Flowsheet, tolerance_tph_pct: float,
             tolerance_passing_pct: float) -> dict[str, Any]:
-    """Solve ``fs`` and compare every determined stream with the reconciled survey."""
+    """Solve ``fs`` and compare every determined stream with the reconciled survey.
+
+    ``within_tolerance``: every deviation within the stated tolerances.
+    ``within_errors``: every deviation within :data:`CONSISTENT_SD` reconciled SDs
+    (``max_tph_dev_sd``, ``max_passing_dev_sd``). ``consistent``: converged and either of
+    the two; a fitted plant that is neither misfits the survey.
+    """
     res = solve(fs)
     sieves = rec.survey.sieves_mm
-    worst_q, worst_p = 0.0, 0.0
+    worst_q, worst_p, z_q, z_p = 0.0, 0.0, 0.0, 0.0
     per_stream = {}
     for name, sr in res.streams.items():
         flow_obs, psd_obs = rec.observability[name]
         dq = 100.0 * abs(sr.tph - rec.tph(name)) / rec.feed_tph if flow_obs else float("nan")
         dp = float("nan")
+        if flow_obs:
+            sd_q = max(100.0 * rec.tph_sd(name) / rec.feed_tph, SD_FLOOR_TPH_PCT)
+            worst_q, z_q = max(worst_q, dq), max(z_q, dq / sd_q)
         if psd_obs and sr.tph > 0:
             m = survey_classes(sr.stream, sieves)
             sim = 100.0 * np.cumsum(m[::-1])[:-1] / m.sum()
-            dp = float(np.max(np.abs(sim - rec.passing_pct(name))))
+            dev = np.abs(sim - rec.passing_pct(name))
+            dp = float(np.max(dev))
+            sd_p = np.maximum(rec.passing_sd_pct(name), SD_FLOOR_PASSING_PCT)
+            worst_p, z_p = max(worst_p, dp), max(z_p, float(np.max(dev / sd_p)))
         per_stream[name] = {"tph_dev_pct_of_feed": dq, "passing_dev_pct": dp}
-        worst_q = max(worst_q, dq) if flow_obs else worst_q
-        worst_p = max(worst_p, dp) if dp == dp else worst_p
+    within = bool(res.converged and worst_q <= tolerance_tph_pct
+                  and worst_p <= tolerance_passing_pct)
+    errors = bool(res.converged and max(z_q, z_p) <= CONSISTENT_SD)
     return {"converged": res.converged, "max_tph_dev_pct_of_feed": worst_q,
             "max_passing_dev_pct": worst_p, "tolerance_tph_pct": tolerance_tph_pct,
-            "tolerance_passing_pct": tolerance_passing_pct,
-            "within_tolerance": bool(res.converged and worst_q <= tolerance_tph_pct
-                                     and worst_p <= tolerance_passing_pct),
-            "streams": per_stream}
+            "tolerance_passing_pct": tolerance_passing_pct, "within_tolerance": within,
+            "max_tph_dev_sd": z_q, "max_passing_dev_sd": z_p, "consistent_sd": CONSISTENT_SD,
+            "within_errors": errors, "consistent": within or errors, "streams": per_stream}
