@@ -115,3 +115,19 @@ def test_the_example_campaign_loads() -> None:
     assert [c.case.run.tip_speed_m_s for c in camp.cases()] == [50.0, 60.0, 70.0]
     assert camp.out_dir.resolve() == (EXAMPLES.parents[1] / "out" / "dem"
                                       / "campaign_speeds").resolve()
+
+
+@pytest.mark.parametrize(("args", "body", "match"), [
+    (["--executor", "slurm", "--dry-run"], '[slurm]\npartition = "bad part"\n',
+     "field 'slurm.partition'"),
+    (["--executor", "slurm", "--dry-run"], '[slurm]\npython = "python3"\n',
+     "field 'slurm.python'"),
+    (["--only", "sweep_009"], "", "no case named 'sweep_009'"),
+])
+def test_a_refused_campaign_writes_nothing(tmp_path: Path, args: list[str], body: str,
+                                           match: str) -> None:
+    f = _files(tmp_path, body + "[sweep]\ntip_speed_m_s = [50, 70]\n")
+    res = CliRunner().invoke(app, ["dem", "campaign", str(f), *args])
+    assert res.exit_code == 2 and match in res.output, res.output
+    assert not (tmp_path / "runs").exists()
+

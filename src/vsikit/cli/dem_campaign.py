@@ -68,17 +68,24 @@ def campaign(
             rows = [case_progress(c) for c in camp.cases()]
             emit_json({"cases": rows}) if as_json else typer.echo(progress_table(rows))
             return
+        # everything is checked before anything is written
+        match = [c for c in camp.cases() if c.name == only]
+        if only is not None and not match:
+            fail(f"{campaign_file}: no case named {only!r}")
+        if kind == "slurm" and only is None:
+            from vsikit.dem.campaign_slurm import check_slurm, submit, write_sbatch
+
+            check_slurm(camp)
+        if kind == "dask" and only is None:
+            from vsikit.dem.campaign_run import check_dask
+
+            check_dask(camp)
         build_cases(camp)
         if only is not None:
-            match = [c for c in camp.cases() if c.name == only]
-            if not match:
-                fail(f"{campaign_file}: no case named {only!r}")
             cost = run_to_end(match[0].run_dir, camp.spec.np, camp.spec.slice_s)
             emit_json({only: cost}) if as_json else typer.echo(f"{only}: complete")
             return
         if kind == "slurm":
-            from vsikit.dem.campaign_slurm import submit, write_sbatch
-
             script, cases = write_sbatch(camp)
             job = submit(script) if cases and not dry_run else None
             info = {"script": str(script) if cases else None, "cases": cases, "job_id": job,

@@ -177,6 +177,26 @@ def run_dask(campaign: Campaign, client: object,
     return out
 
 
+def check_dask(campaign: Campaign) -> None:
+    """Refuse (:class:`InputError`) a ``[dask]`` section that cannot start, before anything
+    is written: dask.distributed (and dask-jobqueue for a batch cluster) missing, or an
+    unknown cluster kind."""
+    import importlib.util
+
+    d = campaign.spec.dask
+    if importlib.util.find_spec("distributed") is None:
+        raise InputError("the dask executor needs dask.distributed: pip install "
+                         "'vsikit[cluster]'", field="executor.kind")
+    if d.scheduler:
+        return
+    if d.cluster not in ("local", "slurm", "pbs"):
+        raise InputError("must be local, slurm or pbs", file=str(campaign.file),
+                         field="dask.cluster")
+    if d.cluster != "local" and importlib.util.find_spec("dask_jobqueue") is None:
+        raise InputError("a Slurm/PBS Dask cluster needs dask-jobqueue: pip install "
+                         "'vsikit[cluster]'", field="dask.cluster")
+
+
 def dask_client(campaign: Campaign, workers: int | None = None) -> object:
     """A Dask client for the campaign's ``[dask]`` section: connect to ``scheduler``, or
     start a local cluster (``workers`` processes) or a Slurm/PBS one (dask-jobqueue)."""

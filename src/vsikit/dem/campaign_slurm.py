@@ -33,6 +33,17 @@ _TIME = re.compile(r"^(\d+-)?\d{1,3}(:\d{2}){0,2}$")
 _MEM = re.compile(r"^\d+[KMGT]?$")
 
 
+def check_slurm(campaign: Campaign) -> None:
+    """Refuse (:class:`InputError`) a ``[slurm]`` section that cannot make a safe script;
+    called before anything is written."""
+    spec, file = campaign.spec.slurm, str(campaign.file)
+    _checked(spec, file)
+    python = spec.python or sys.executable
+    if not Path(python).is_absolute() or not _MODULE.match(python.replace(" ", "")):
+        raise InputError("give an absolute path without spaces", file=file,
+                         field="slurm.python")
+
+
 def _checked(spec: SlurmSpec, file: str) -> None:
     for key in ("partition", "account"):
         value = getattr(spec, key)
@@ -67,7 +78,7 @@ def write_sbatch(campaign: Campaign) -> tuple[Path, list[str]]:
     """Write the job-array script and the list of pending cases; return the script and
     the cases it covers (none: nothing is written)."""
     spec = campaign.spec.slurm
-    _checked(spec, str(campaign.file))
+    check_slurm(campaign)
     todo = [c.name for c in pending(campaign)]
     folder = campaign.out_dir / "slurm"
     script = folder / f"{campaign.spec.name}.sbatch"
@@ -76,9 +87,6 @@ def write_sbatch(campaign: Campaign) -> tuple[Path, list[str]]:
     folder.mkdir(parents=True, exist_ok=True)
     (folder / "cases.txt").write_text("".join(f"{n}\n" for n in todo))
     python = spec.python or sys.executable
-    if not Path(python).is_absolute() or not _MODULE.match(python.replace(" ", "")):
-        raise InputError("give an absolute path without spaces", file=str(campaign.file),
-                         field="slurm.python")
     q = shlex.quote
     body = ["#!/bin/bash",
             *sbatch_directives(campaign.spec.name, len(todo), spec, campaign.spec.np),
