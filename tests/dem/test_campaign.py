@@ -131,3 +131,49 @@ def test_a_refused_campaign_writes_nothing(tmp_path: Path, args: list[str], body
     assert res.exit_code == 2 and match in res.output, res.output
     assert not (tmp_path / "runs").exists()
 
+
+def _result(status: str, sig: str | None = None) -> object:
+    from vsikit.dem.runner import RunResult
+
+    return RunResult(status, 10, 0, 0, 1.0, 0.0, None, sig)
+
+
+def test_a_signal_ends_the_slices_of_a_case(tmp_path: Path,
+                                            monkeypatch: pytest.MonkeyPatch) -> None:
+    """A slice stopped by a signal starts no further slice (the case stays resumable); a
+    slice stopped by the wall-clock limit is followed by the next one."""
+    import vsikit.dem.campaign_run as cr
+
+    calls: list[str] = []
+    results = iter([_result("interrupted"), _result("interrupted", "SIGTERM")])
+
+    def fake(run_dir: Path, **kw: object) -> object:
+        calls.append(str(run_dir))
+        return next(results)
+
+    monkeypatch.setattr(cr, "run_case", fake)
+    monkeypatch.setattr(cr, "read_status", lambda run_dir: {"status": "interrupted"})
+    cost = cr.run_to_end(tmp_path, slice_s=1.0)
+    assert len(calls) == 2 and cost["status"] == "interrupted" and cost["signal"] == "SIGTERM"
+    assert cost["slices"] == 2 and cr.read_cost(tmp_path)["signal"] == "SIGTERM"
+
+
+def test_a_signal_between_slices_ends_the_case(tmp_path: Path,
+                                               monkeypatch: pytest.MonkeyPatch) -> None:
+    import os
+    import signal
+
+    import vsikit.dem.campaign_run as cr
+
+    calls: list[str] = []
+
+    def fake(run_dir: Path, **kw: object) -> object:
+        calls.append(str(run_dir))
+        os.kill(os.getpid(), signal.SIGHUP)  # arrives after the slice, before the next
+        return _result("interrupted")
+
+    monkeypatch.setattr(cr, "run_case", fake)
+    monkeypatch.setattr(cr, "read_status", lambda run_dir: {"status": "interrupted"})
+    cost = cr.run_to_end(tmp_path, slice_s=1.0)
+    assert len(calls) == 1 and cost["signal"] == "SIGHUP" and cost["status"] == "interrupted"
+    assert cr.read_cost(tmp_path)["status"] == "interrupted"

@@ -3,6 +3,7 @@ Slurm job array), show one progress view, build energy tables from the finished 
 
 from __future__ import annotations
 
+import signal
 import sys
 from dataclasses import replace
 from pathlib import Path
@@ -43,13 +44,14 @@ def campaign(
     """
     with user_errors():
         from vsikit.dem.campaign import EXECUTORS, build_cases, load_campaign
+        from vsikit.dem.campaign_local import run_local
         from vsikit.dem.campaign_run import (
             campaign_tables,
             case_progress,
             progress_table,
-            run_local,
             run_to_end,
         )
+        from vsikit.dem.process import Interrupted
 
         camp = load_campaign(campaign_file, out)
         if np_ is not None:
@@ -83,7 +85,13 @@ def campaign(
         build_cases(camp)
         if only is not None:
             cost = run_to_end(match[0].run_dir, camp.spec.np, camp.spec.slice_s)
-            emit_json({only: cost}) if as_json else typer.echo(f"{only}: complete")
+            if as_json:
+                emit_json({only: cost})
+            else:
+                how = f" by {cost['signal']}" if cost["signal"] else ""
+                typer.echo(f"{only}: {cost['status']}{how}")
+            if cost["signal"]:
+                raise typer.Exit(128 + int(signal.Signals[cost["signal"]]))
             return
         if kind == "slurm":
             script, cases = write_sbatch(camp)
@@ -108,7 +116,14 @@ def campaign(
             finally:
                 client.close()  # type: ignore[attr-defined]
         else:
-            costs = run_local(camp, n, show)
+            try:
+                costs = run_local(camp, n, show)
+            except Interrupted as exc:
+                show([case_progress(c) for c in camp.cases()])
+                typer.echo(f"campaign stopped by {signal.Signals(exc.signum).name}: the running "
+                           "cases were interrupted cleanly; the same command resumes them",
+                           err=True)
+                raise typer.Exit(exc.exit_code) from None
         tables = [] if no_table else campaign_tables(camp)
         rows = [case_progress(c) for c in camp.cases()]
         if as_json:

@@ -3,7 +3,8 @@ progress view over all cases, and energy tables from the finished ones.
 
 :func:`run_to_end` runs one run folder to completion in wall-clock slices and books its cost
 (wall and engine CPU seconds, particle-steps) in ``cost.json`` there;
-it is a plain top-level function, so a process pool or a Dask worker can call it. Complete
+it is a plain top-level function, so a worker process (:mod:`vsikit.dem.campaign_local`) or
+a Dask worker can call it. Complete
 cases are skipped before anything is submitted.
 
 Examples
@@ -20,14 +21,15 @@ from __future__ import annotations
 import json
 import re
 import resource
+import signal
 import time
 from collections.abc import Callable
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from pathlib import Path
 from typing import Any
 
 from vsikit.dem.campaign import Campaign, CampaignCase
-from vsikit.dem.runner import read_status, run_case
+from vsikit.dem.process import Interrupted, SignalGuard
+from vsikit.dem.runner import RunResult, read_status, run_case
 from vsikit.errors import InputError
 
 _THERMO = re.compile(r"^\s*(\d+)\s+(\d+)\s+([-+.\deE]+)\s*$")
@@ -62,32 +64,55 @@ def run_to_end(run_dir: str | Path, n_ranks: int = 1, slice_s: float = 600.0,
     processes), ``python_cpu_s`` (this process: parser and driver), ``particle_steps``
     (:func:`run_particle_steps`),
     ``slices``, ``resumed_from_steps`` (per slice: the restart step it resumed from, or
-    None for a fresh start) and ``status``.
+    None for a fresh start), ``status`` and ``signal``. A stop signal (SIGTERM, SIGINT,
+    SIGHUP) stops the running slice cleanly (as ``vsikit dem run`` does) and starts no other:
+    the status is then ``interrupted`` and ``signal`` names it.
     """
     run_dir = Path(run_dir)
     cost: dict[str, Any] = {"wall_s": 0.0, "parse_s": 0.0, "engine_cpu_s": 0.0, "python_cpu_s": 0.0,
             "particle_steps": 0.0, "slices": 0} | read_cost(run_dir)
-    while read_status(run_dir).get("status") != "complete":
-        cpu0, child0 = time.process_time(), _children_cpu_s()
-        # one parser process per case: a campaign already runs its cases side by side
-        res = run_case(run_dir, n_ranks=n_ranks, max_wall_s=slice_s, parse_workers=1)
-        cost["wall_s"] += res.wall_s
-        cost["parse_s"] += res.parse_s
-        cost["engine_cpu_s"] += _children_cpu_s() - child0
-        cost["python_cpu_s"] += time.process_time() - cpu0
-        cost["slices"] += 1
-        cost["resumed_from_steps"] = [*cost.get("resumed_from_steps", []),
-                                      res.resumed_from_step]
-        cost["status"] = res.status
-        tmp = run_dir / "cost.json.tmp"
-        tmp.write_text(json.dumps(cost, indent=1))
-        tmp.replace(run_dir / "cost.json")
-        if log is not None:
-            log(f"{run_dir.name}: slice {cost['slices']} {res.status} at step {res.steps}")
-    cost["status"] = "complete"
-    cost["particle_steps"] = run_particle_steps(run_dir)
-    (run_dir / "cost.json").write_text(json.dumps(cost, indent=1))
+    cost["signal"] = None
+    with SignalGuard():  # a stop signal between two slices ends the loop as well
+        try:
+            while read_status(run_dir).get("status") != "complete":
+                res = _slice(run_dir, n_ranks, slice_s, cost)
+                if log is not None:
+                    log(f"{run_dir.name}: slice {cost['slices']} {res.status} at step {res.steps}")
+                if res.signal is not None:  # stopped by a signal: no further slice
+                    cost["signal"] = res.signal
+                    break
+        except Interrupted as exc:
+            cost["signal"] = signal.Signals(exc.signum).name
+        if cost["signal"] is not None:
+            cost["status"] = "interrupted"
+            _book(run_dir, cost)
+            return cost
+        cost["status"] = "complete"
+        cost["particle_steps"] = run_particle_steps(run_dir)
+        _book(run_dir, cost)
     return cost
+
+
+def _slice(run_dir: Path, n_ranks: int, slice_s: float, cost: dict[str, Any]) -> RunResult:
+    """One engine call of at most ``slice_s`` wall seconds, booked in ``cost``."""
+    cpu0, child0 = time.process_time(), _children_cpu_s()
+    # one parser process per case: a campaign already runs its cases side by side
+    res = run_case(run_dir, n_ranks=n_ranks, max_wall_s=slice_s, parse_workers=1)
+    cost["wall_s"] += res.wall_s
+    cost["parse_s"] += res.parse_s
+    cost["engine_cpu_s"] += _children_cpu_s() - child0
+    cost["python_cpu_s"] += time.process_time() - cpu0
+    cost["slices"] += 1
+    cost["resumed_from_steps"] = [*cost.get("resumed_from_steps", []), res.resumed_from_step]
+    cost["status"] = res.status
+    _book(run_dir, cost)
+    return res
+
+
+def _book(run_dir: Path, cost: dict[str, Any]) -> None:
+    tmp = run_dir / "cost.json.tmp"
+    tmp.write_text(json.dumps(cost, indent=1))
+    tmp.replace(run_dir / "cost.json")
 
 
 def run_particle_steps(run_dir: Path) -> float:
@@ -130,25 +155,6 @@ def progress_table(rows: list[dict]) -> str:
 def pending(campaign: Campaign) -> list[CampaignCase]:
     """Cases not complete yet."""
     return [c for c in campaign.cases() if read_status(c.run_dir).get("status") != "complete"]
-
-
-def run_local(campaign: Campaign, workers: int,
-              on_progress: Callable[[list[dict]], None] | None = None,
-              poll_s: float = 2.0) -> dict[str, dict]:
-    """Run the pending cases in ``workers`` local processes; the cost of each case."""
-    todo = pending(campaign)
-    out: dict[str, dict] = {}
-    with ProcessPoolExecutor(max_workers=max(1, workers)) as pool:
-        futures = {pool.submit(run_to_end, c.run_dir, campaign.spec.np, campaign.spec.slice_s):
-                   c.name for c in todo}
-        left = set(futures)
-        while left:
-            finished, left = wait(left, timeout=poll_s, return_when=FIRST_COMPLETED)
-            for f in finished:
-                out[futures[f]] = f.result()
-            if on_progress is not None:
-                on_progress([case_progress(c) for c in campaign.cases()])
-    return out
 
 
 def run_dask(campaign: Campaign, client: object,

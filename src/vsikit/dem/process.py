@@ -45,7 +45,7 @@ class Interrupted(VsikitError):
         return 128 + self.signum
 
 
-def _die_with_parent(parent: int) -> Callable[[], None] | None:
+def die_with_parent(parent: int) -> Callable[[], None] | None:
     """A pre-exec hook that makes the child receive SIGTERM when its parent dies."""
     if not sys.platform.startswith("linux"):
         return None
@@ -69,7 +69,7 @@ def spawn(cmd: list[str], cwd: Path, out: IO[bytes] | IO[str],
 
     The child starts with the stop signals unblocked, even when the caller holds them
     (:func:`signals_held`)."""
-    die = _die_with_parent(os.getpid())
+    die = die_with_parent(os.getpid())
 
     def child() -> None:
         if hasattr(signal, "pthread_sigmask"):
