@@ -132,6 +132,23 @@ def test_a_refused_campaign_writes_nothing(tmp_path: Path, args: list[str], body
     assert not (tmp_path / "runs").exists()
 
 
+def test_progress_shows_the_running_slice_and_the_elapsed_wall(tmp_path: Path) -> None:
+    import json
+    import time
+
+    camp = load_campaign(_files(tmp_path, "[sweep]\ntip_speed_m_s = [50, 70]\n"))
+    build_cases(camp)
+    first = camp.cases()[0].run_dir
+    status = json.loads((first / "status.json").read_text())
+    (first / "status.json").write_text(json.dumps(status | {"status": "running"}))
+    (first / "cost.json").write_text(json.dumps({"wall_s": 10.0}))
+    (first / "run.lock").write_text(json.dumps({"pid": 1, "started": time.time() - 5}))
+    rows = [case_progress(c) for c in camp.cases()]
+    assert 14.5 < rows[0]["wall_s"] < 20 and rows[1]["wall_s"] == 0.0
+    last = progress_table(rows, elapsed_s=7.0).splitlines()[-1]
+    assert "7 s elapsed" in last and "15 s case wall in all" in last
+
+
 def _result(status: str, sig: str | None = None) -> object:
     from vsikit.dem.runner import RunResult
 

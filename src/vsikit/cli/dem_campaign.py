@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import signal
 import sys
+import time
 from dataclasses import replace
 from pathlib import Path
 from typing import Annotated
@@ -62,9 +63,9 @@ def campaign(
         if kind not in EXECUTORS:
             fail(f"--executor must be one of {', '.join(EXECUTORS)}, got {kind!r}")
 
-        def show(rows: list[dict]) -> None:
+        def show(rows: list[dict], elapsed_s: float | None = None) -> None:
             if not as_json:
-                sys.stderr.write(progress_table(rows) + "\n\n")
+                sys.stderr.write(progress_table(rows, elapsed_s) + "\n\n")
 
         if status:
             rows = [case_progress(c) for c in camp.cases()]
@@ -107,19 +108,24 @@ def campaign(
                            f"({len(cases)} cases{'' if job is None else f', job {job}'})")
             return
         n = workers or camp.spec.executor.workers
+        t0 = time.monotonic()
+
+        def show_local(rows: list[dict]) -> None:
+            show(rows, time.monotonic() - t0)
+
         if kind == "dask":
             from vsikit.dem.campaign_run import dask_client, run_dask
 
             client = dask_client(camp, n)
             try:
-                costs = run_dask(camp, client, show)
+                costs = run_dask(camp, client, show_local)
             finally:
                 client.close()  # type: ignore[attr-defined]
         else:
             try:
-                costs = run_local(camp, n, show)
+                costs = run_local(camp, n, show_local)
             except Interrupted as exc:
-                show([case_progress(c) for c in camp.cases()])
+                show([case_progress(c) for c in camp.cases()], time.monotonic() - t0)
                 typer.echo(f"campaign stopped by {signal.Signals(exc.signum).name}: the running "
                            "cases were interrupted cleanly; the same command resumes them",
                            err=True)
@@ -129,6 +135,6 @@ def campaign(
         if as_json:
             emit_json({"cases": rows, "ran": costs, "tables": [str(p) for p in tables]})
         else:
-            typer.echo(progress_table(rows))
+            typer.echo(progress_table(rows, time.monotonic() - t0))
             for p in tables:
                 typer.echo(f"energy table: {p}")

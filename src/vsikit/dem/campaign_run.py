@@ -12,12 +12,13 @@ Examples
 >>> rows = [{"case": "a_000", "status": "complete", "time_s": 0.06, "total_s": 0.06,
 ...          "wall_s": 12.0}, {"case": "a_001", "status": "running", "time_s": 0.03,
 ...          "total_s": 0.06, "wall_s": 6.0}]
->>> print(progress_table(rows).splitlines()[-1])
-all      1/2 complete    75.0 %    18 s
+>>> print(progress_table(rows, elapsed_s=12.5).splitlines()[-1])
+all      1/2 complete    75.0 %    12 s elapsed, 18 s case wall in all
 """
 
 from __future__ import annotations
 
+import contextlib
 import json
 import re
 import resource
@@ -28,6 +29,7 @@ from pathlib import Path
 from typing import Any
 
 from vsikit.dem.campaign import Campaign, CampaignCase
+from vsikit.dem.lock import LOCK_NAME
 from vsikit.dem.process import Interrupted, SignalGuard
 from vsikit.dem.runner import RunResult, read_status, run_case
 from vsikit.errors import InputError
@@ -128,27 +130,35 @@ def run_particle_steps(run_dir: Path) -> float:
 
 
 def case_progress(c: CampaignCase) -> dict:
-    """One row of the progress view: status, simulated time done and total, wall time."""
+    """One row of the progress view: status, simulated time done and total, wall time
+    (the booked slices' plus, while a runner holds the folder, its current slice's)."""
     status = read_status(c.run_dir)
     rows = thermo_rows(c.run_dir)
     dt, total = c.case.time_step_s, c.case.run.simulated_time_s
     state = status.get("status", "not built")
     done = total if state == "complete" else (
         rows[-1][0] * dt if rows and state in ("running", "interrupted") else 0.0)
-    cost = read_cost(c.run_dir)
+    wall = read_cost(c.run_dir).get("wall_s", 0.0)
+    if state == "running":
+        with contextlib.suppress(OSError, ValueError, TypeError):
+            lock = json.loads((c.run_dir / LOCK_NAME).read_text())
+            wall += max(0.0, time.time() - float(lock["started"]))
     return {"case": c.name, **c.values, "status": state, "time_s": min(done, total),
-            "total_s": total, "wall_s": cost.get("wall_s", 0.0),
+            "total_s": total, "wall_s": wall,
             "particles": rows[-1][1] if rows else None}
 
 
-def progress_table(rows: list[dict]) -> str:
-    """The progress view of all cases as text, with a total line."""
+def progress_table(rows: list[dict], elapsed_s: float | None = None) -> str:
+    """The progress view of all cases as text, with a total line: the campaign's elapsed
+    wall time when given, and the sum of the cases' wall times (the work done)."""
     lines = [f"{r['case']:<18} {r['status']:<12} {100 * r['time_s'] / r['total_s']:6.1f} % "
              f"{r['wall_s']:6.0f} s" for r in rows]
     done = sum(r["status"] == "complete" for r in rows)
     share = sum(r["time_s"] for r in rows) / max(sum(r["total_s"] for r in rows), 1e-30)
-    wall = sum(r["wall_s"] for r in rows)
-    lines.append(f"{'all':<8} {done}/{len(rows)} complete {100 * share:7.1f} % {wall:5.0f} s")
+    work = sum(r["wall_s"] for r in rows)
+    wall = "" if elapsed_s is None else f" {elapsed_s:5.0f} s elapsed,"
+    lines.append(f"{'all':<8} {done}/{len(rows)} complete {100 * share:7.1f} %{wall} "
+                 f"{work:.0f} s case wall in all")
     return "\n".join(lines)
 
 
