@@ -115,3 +115,82 @@ def test_the_example_campaign_loads() -> None:
     assert [c.case.run.tip_speed_m_s for c in camp.cases()] == [50.0, 60.0, 70.0]
     assert camp.out_dir.resolve() == (EXAMPLES.parents[1] / "out" / "dem"
                                       / "campaign_speeds").resolve()
+
+
+@pytest.mark.parametrize(("args", "body", "match"), [
+    (["--executor", "slurm", "--dry-run"], '[slurm]\npartition = "bad part"\n',
+     "field 'slurm.partition'"),
+    (["--executor", "slurm", "--dry-run"], '[slurm]\npython = "python3"\n',
+     "field 'slurm.python'"),
+    (["--only", "sweep_009"], "", "no case named 'sweep_009'"),
+])
+def test_a_refused_campaign_writes_nothing(tmp_path: Path, args: list[str], body: str,
+                                           match: str) -> None:
+    f = _files(tmp_path, body + "[sweep]\ntip_speed_m_s = [50, 70]\n")
+    res = CliRunner().invoke(app, ["dem", "campaign", str(f), *args])
+    assert res.exit_code == 2 and match in res.output, res.output
+    assert not (tmp_path / "runs").exists()
+
+
+def test_progress_shows_the_running_slice_and_the_elapsed_wall(tmp_path: Path) -> None:
+    import json
+    import time
+
+    camp = load_campaign(_files(tmp_path, "[sweep]\ntip_speed_m_s = [50, 70]\n"))
+    build_cases(camp)
+    first = camp.cases()[0].run_dir
+    status = json.loads((first / "status.json").read_text())
+    (first / "status.json").write_text(json.dumps(status | {"status": "running"}))
+    (first / "cost.json").write_text(json.dumps({"wall_s": 10.0}))
+    (first / "run.lock").write_text(json.dumps({"pid": 1, "started": time.time() - 5}))
+    rows = [case_progress(c) for c in camp.cases()]
+    assert 14.5 < rows[0]["wall_s"] < 20 and rows[1]["wall_s"] == 0.0
+    last = progress_table(rows, elapsed_s=7.0).splitlines()[-1]
+    assert "7 s elapsed" in last and "15 s case wall in all" in last
+
+
+def _result(status: str, sig: str | None = None) -> object:
+    from vsikit.dem.runner import RunResult
+
+    return RunResult(status, 10, 0, 0, 1.0, 0.0, None, sig)
+
+
+def test_a_signal_ends_the_slices_of_a_case(tmp_path: Path,
+                                            monkeypatch: pytest.MonkeyPatch) -> None:
+    """A slice stopped by a signal starts no further slice (the case stays resumable); a
+    slice stopped by the wall-clock limit is followed by the next one."""
+    import vsikit.dem.campaign_run as cr
+
+    calls: list[str] = []
+    results = iter([_result("interrupted"), _result("interrupted", "SIGTERM")])
+
+    def fake(run_dir: Path, **kw: object) -> object:
+        calls.append(str(run_dir))
+        return next(results)
+
+    monkeypatch.setattr(cr, "run_case", fake)
+    monkeypatch.setattr(cr, "read_status", lambda run_dir: {"status": "interrupted"})
+    cost = cr.run_to_end(tmp_path, slice_s=1.0)
+    assert len(calls) == 2 and cost["status"] == "interrupted" and cost["signal"] == "SIGTERM"
+    assert cost["slices"] == 2 and cr.read_cost(tmp_path)["signal"] == "SIGTERM"
+
+
+def test_a_signal_between_slices_ends_the_case(tmp_path: Path,
+                                               monkeypatch: pytest.MonkeyPatch) -> None:
+    import os
+    import signal
+
+    import vsikit.dem.campaign_run as cr
+
+    calls: list[str] = []
+
+    def fake(run_dir: Path, **kw: object) -> object:
+        calls.append(str(run_dir))
+        os.kill(os.getpid(), signal.SIGHUP)  # arrives after the slice, before the next
+        return _result("interrupted")
+
+    monkeypatch.setattr(cr, "run_case", fake)
+    monkeypatch.setattr(cr, "read_status", lambda run_dir: {"status": "interrupted"})
+    cost = cr.run_to_end(tmp_path, slice_s=1.0)
+    assert len(calls) == 1 and cost["signal"] == "SIGHUP" and cost["status"] == "interrupted"
+    assert cr.read_cost(tmp_path)["status"] == "interrupted"

@@ -3,7 +3,9 @@ Slurm job array), show one progress view, build energy tables from the finished 
 
 from __future__ import annotations
 
+import signal
 import sys
+import time
 from dataclasses import replace
 from pathlib import Path
 from typing import Annotated
@@ -43,13 +45,14 @@ def campaign(
     """
     with user_errors():
         from vsikit.dem.campaign import EXECUTORS, build_cases, load_campaign
+        from vsikit.dem.campaign_local import run_local
         from vsikit.dem.campaign_run import (
             campaign_tables,
             case_progress,
             progress_table,
-            run_local,
             run_to_end,
         )
+        from vsikit.dem.process import Interrupted
 
         camp = load_campaign(campaign_file, out)
         if np_ is not None:
@@ -60,25 +63,38 @@ def campaign(
         if kind not in EXECUTORS:
             fail(f"--executor must be one of {', '.join(EXECUTORS)}, got {kind!r}")
 
-        def show(rows: list[dict]) -> None:
+        def show(rows: list[dict], elapsed_s: float | None = None) -> None:
             if not as_json:
-                sys.stderr.write(progress_table(rows) + "\n\n")
+                sys.stderr.write(progress_table(rows, elapsed_s) + "\n\n")
 
         if status:
             rows = [case_progress(c) for c in camp.cases()]
             emit_json({"cases": rows}) if as_json else typer.echo(progress_table(rows))
             return
+        # everything is checked before anything is written
+        match = [c for c in camp.cases() if c.name == only]
+        if only is not None and not match:
+            fail(f"{campaign_file}: no case named {only!r}")
+        if kind == "slurm" and only is None:
+            from vsikit.dem.campaign_slurm import check_slurm, submit, write_sbatch
+
+            check_slurm(camp)
+        if kind == "dask" and only is None:
+            from vsikit.dem.campaign_run import check_dask
+
+            check_dask(camp)
         build_cases(camp)
         if only is not None:
-            match = [c for c in camp.cases() if c.name == only]
-            if not match:
-                fail(f"{campaign_file}: no case named {only!r}")
             cost = run_to_end(match[0].run_dir, camp.spec.np, camp.spec.slice_s)
-            emit_json({only: cost}) if as_json else typer.echo(f"{only}: complete")
+            if as_json:
+                emit_json({only: cost})
+            else:
+                how = f" by {cost['signal']}" if cost["signal"] else ""
+                typer.echo(f"{only}: {cost['status']}{how}")
+            if cost["signal"]:
+                raise typer.Exit(128 + int(signal.Signals[cost["signal"]]))
             return
         if kind == "slurm":
-            from vsikit.dem.campaign_slurm import submit, write_sbatch
-
             script, cases = write_sbatch(camp)
             job = submit(script) if cases and not dry_run else None
             info = {"script": str(script) if cases else None, "cases": cases, "job_id": job,
@@ -92,21 +108,33 @@ def campaign(
                            f"({len(cases)} cases{'' if job is None else f', job {job}'})")
             return
         n = workers or camp.spec.executor.workers
+        t0 = time.monotonic()
+
+        def show_local(rows: list[dict]) -> None:
+            show(rows, time.monotonic() - t0)
+
         if kind == "dask":
             from vsikit.dem.campaign_run import dask_client, run_dask
 
             client = dask_client(camp, n)
             try:
-                costs = run_dask(camp, client, show)
+                costs = run_dask(camp, client, show_local)
             finally:
                 client.close()  # type: ignore[attr-defined]
         else:
-            costs = run_local(camp, n, show)
+            try:
+                costs = run_local(camp, n, show_local)
+            except Interrupted as exc:
+                show([case_progress(c) for c in camp.cases()], time.monotonic() - t0)
+                typer.echo(f"campaign stopped by {signal.Signals(exc.signum).name}: the running "
+                           "cases were interrupted cleanly; the same command resumes them",
+                           err=True)
+                raise typer.Exit(exc.exit_code) from None
         tables = [] if no_table else campaign_tables(camp)
         rows = [case_progress(c) for c in camp.cases()]
         if as_json:
             emit_json({"cases": rows, "ran": costs, "tables": [str(p) for p in tables]})
         else:
-            typer.echo(progress_table(rows))
+            typer.echo(progress_table(rows, time.monotonic() - t0))
             for p in tables:
                 typer.echo(f"energy table: {p}")

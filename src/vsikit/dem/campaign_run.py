@@ -3,7 +3,8 @@ progress view over all cases, and energy tables from the finished ones.
 
 :func:`run_to_end` runs one run folder to completion in wall-clock slices and books its cost
 (wall and engine CPU seconds, particle-steps) in ``cost.json`` there;
-it is a plain top-level function, so a process pool or a Dask worker can call it. Complete
+it is a plain top-level function, so a worker process (:mod:`vsikit.dem.campaign_local`) or
+a Dask worker can call it. Complete
 cases are skipped before anything is submitted.
 
 Examples
@@ -11,23 +12,26 @@ Examples
 >>> rows = [{"case": "a_000", "status": "complete", "time_s": 0.06, "total_s": 0.06,
 ...          "wall_s": 12.0}, {"case": "a_001", "status": "running", "time_s": 0.03,
 ...          "total_s": 0.06, "wall_s": 6.0}]
->>> print(progress_table(rows).splitlines()[-1])
-all      1/2 complete    75.0 %    18 s
+>>> print(progress_table(rows, elapsed_s=12.5).splitlines()[-1])
+all      1/2 complete    75.0 %    12 s elapsed, 18 s case wall in all
 """
 
 from __future__ import annotations
 
+import contextlib
 import json
 import re
 import resource
+import signal
 import time
 from collections.abc import Callable
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from pathlib import Path
 from typing import Any
 
 from vsikit.dem.campaign import Campaign, CampaignCase
-from vsikit.dem.runner import read_status, run_case
+from vsikit.dem.lock import LOCK_NAME
+from vsikit.dem.process import Interrupted, SignalGuard
+from vsikit.dem.runner import RunResult, read_status, run_case
 from vsikit.errors import InputError
 
 _THERMO = re.compile(r"^\s*(\d+)\s+(\d+)\s+([-+.\deE]+)\s*$")
@@ -62,32 +66,55 @@ def run_to_end(run_dir: str | Path, n_ranks: int = 1, slice_s: float = 600.0,
     processes), ``python_cpu_s`` (this process: parser and driver), ``particle_steps``
     (:func:`run_particle_steps`),
     ``slices``, ``resumed_from_steps`` (per slice: the restart step it resumed from, or
-    None for a fresh start) and ``status``.
+    None for a fresh start), ``status`` and ``signal``. A stop signal (SIGTERM, SIGINT,
+    SIGHUP) stops the running slice cleanly (as ``vsikit dem run`` does) and starts no other:
+    the status is then ``interrupted`` and ``signal`` names it.
     """
     run_dir = Path(run_dir)
     cost: dict[str, Any] = {"wall_s": 0.0, "parse_s": 0.0, "engine_cpu_s": 0.0, "python_cpu_s": 0.0,
             "particle_steps": 0.0, "slices": 0} | read_cost(run_dir)
-    while read_status(run_dir).get("status") != "complete":
-        cpu0, child0 = time.process_time(), _children_cpu_s()
-        # one parser process per case: a campaign already runs its cases side by side
-        res = run_case(run_dir, n_ranks=n_ranks, max_wall_s=slice_s, parse_workers=1)
-        cost["wall_s"] += res.wall_s
-        cost["parse_s"] += res.parse_s
-        cost["engine_cpu_s"] += _children_cpu_s() - child0
-        cost["python_cpu_s"] += time.process_time() - cpu0
-        cost["slices"] += 1
-        cost["resumed_from_steps"] = [*cost.get("resumed_from_steps", []),
-                                      res.resumed_from_step]
-        cost["status"] = res.status
-        tmp = run_dir / "cost.json.tmp"
-        tmp.write_text(json.dumps(cost, indent=1))
-        tmp.replace(run_dir / "cost.json")
-        if log is not None:
-            log(f"{run_dir.name}: slice {cost['slices']} {res.status} at step {res.steps}")
-    cost["status"] = "complete"
-    cost["particle_steps"] = run_particle_steps(run_dir)
-    (run_dir / "cost.json").write_text(json.dumps(cost, indent=1))
+    cost["signal"] = None
+    with SignalGuard():  # a stop signal between two slices ends the loop as well
+        try:
+            while read_status(run_dir).get("status") != "complete":
+                res = _slice(run_dir, n_ranks, slice_s, cost)
+                if log is not None:
+                    log(f"{run_dir.name}: slice {cost['slices']} {res.status} at step {res.steps}")
+                if res.signal is not None:  # stopped by a signal: no further slice
+                    cost["signal"] = res.signal
+                    break
+        except Interrupted as exc:
+            cost["signal"] = signal.Signals(exc.signum).name
+        if cost["signal"] is not None:
+            cost["status"] = "interrupted"
+            _book(run_dir, cost)
+            return cost
+        cost["status"] = "complete"
+        cost["particle_steps"] = run_particle_steps(run_dir)
+        _book(run_dir, cost)
     return cost
+
+
+def _slice(run_dir: Path, n_ranks: int, slice_s: float, cost: dict[str, Any]) -> RunResult:
+    """One engine call of at most ``slice_s`` wall seconds, booked in ``cost``."""
+    cpu0, child0 = time.process_time(), _children_cpu_s()
+    # one parser process per case: a campaign already runs its cases side by side
+    res = run_case(run_dir, n_ranks=n_ranks, max_wall_s=slice_s, parse_workers=1)
+    cost["wall_s"] += res.wall_s
+    cost["parse_s"] += res.parse_s
+    cost["engine_cpu_s"] += _children_cpu_s() - child0
+    cost["python_cpu_s"] += time.process_time() - cpu0
+    cost["slices"] += 1
+    cost["resumed_from_steps"] = [*cost.get("resumed_from_steps", []), res.resumed_from_step]
+    cost["status"] = res.status
+    _book(run_dir, cost)
+    return res
+
+
+def _book(run_dir: Path, cost: dict[str, Any]) -> None:
+    tmp = run_dir / "cost.json.tmp"
+    tmp.write_text(json.dumps(cost, indent=1))
+    tmp.replace(run_dir / "cost.json")
 
 
 def run_particle_steps(run_dir: Path) -> float:
@@ -103,52 +130,41 @@ def run_particle_steps(run_dir: Path) -> float:
 
 
 def case_progress(c: CampaignCase) -> dict:
-    """One row of the progress view: status, simulated time done and total, wall time."""
+    """One row of the progress view: status, simulated time done and total, wall time
+    (the booked slices' plus, while a runner holds the folder, its current slice's)."""
     status = read_status(c.run_dir)
     rows = thermo_rows(c.run_dir)
     dt, total = c.case.time_step_s, c.case.run.simulated_time_s
     state = status.get("status", "not built")
     done = total if state == "complete" else (
         rows[-1][0] * dt if rows and state in ("running", "interrupted") else 0.0)
-    cost = read_cost(c.run_dir)
+    wall = read_cost(c.run_dir).get("wall_s", 0.0)
+    if state == "running":
+        with contextlib.suppress(OSError, ValueError, TypeError):
+            lock = json.loads((c.run_dir / LOCK_NAME).read_text())
+            wall += max(0.0, time.time() - float(lock["started"]))
     return {"case": c.name, **c.values, "status": state, "time_s": min(done, total),
-            "total_s": total, "wall_s": cost.get("wall_s", 0.0),
+            "total_s": total, "wall_s": wall,
             "particles": rows[-1][1] if rows else None}
 
 
-def progress_table(rows: list[dict]) -> str:
-    """The progress view of all cases as text, with a total line."""
+def progress_table(rows: list[dict], elapsed_s: float | None = None) -> str:
+    """The progress view of all cases as text, with a total line: the campaign's elapsed
+    wall time when given, and the sum of the cases' wall times (the work done)."""
     lines = [f"{r['case']:<18} {r['status']:<12} {100 * r['time_s'] / r['total_s']:6.1f} % "
              f"{r['wall_s']:6.0f} s" for r in rows]
     done = sum(r["status"] == "complete" for r in rows)
     share = sum(r["time_s"] for r in rows) / max(sum(r["total_s"] for r in rows), 1e-30)
-    wall = sum(r["wall_s"] for r in rows)
-    lines.append(f"{'all':<8} {done}/{len(rows)} complete {100 * share:7.1f} % {wall:5.0f} s")
+    work = sum(r["wall_s"] for r in rows)
+    wall = "" if elapsed_s is None else f" {elapsed_s:5.0f} s elapsed,"
+    lines.append(f"{'all':<8} {done}/{len(rows)} complete {100 * share:7.1f} %{wall} "
+                 f"{work:.0f} s case wall in all")
     return "\n".join(lines)
 
 
 def pending(campaign: Campaign) -> list[CampaignCase]:
     """Cases not complete yet."""
     return [c for c in campaign.cases() if read_status(c.run_dir).get("status") != "complete"]
-
-
-def run_local(campaign: Campaign, workers: int,
-              on_progress: Callable[[list[dict]], None] | None = None,
-              poll_s: float = 2.0) -> dict[str, dict]:
-    """Run the pending cases in ``workers`` local processes; the cost of each case."""
-    todo = pending(campaign)
-    out: dict[str, dict] = {}
-    with ProcessPoolExecutor(max_workers=max(1, workers)) as pool:
-        futures = {pool.submit(run_to_end, c.run_dir, campaign.spec.np, campaign.spec.slice_s):
-                   c.name for c in todo}
-        left = set(futures)
-        while left:
-            finished, left = wait(left, timeout=poll_s, return_when=FIRST_COMPLETED)
-            for f in finished:
-                out[futures[f]] = f.result()
-            if on_progress is not None:
-                on_progress([case_progress(c) for c in campaign.cases()])
-    return out
 
 
 def run_dask(campaign: Campaign, client: object,
@@ -175,6 +191,26 @@ def run_dask(campaign: Campaign, client: object,
         if on_progress is not None:
             on_progress([case_progress(c) for c in campaign.cases()])
     return out
+
+
+def check_dask(campaign: Campaign) -> None:
+    """Refuse (:class:`InputError`) a ``[dask]`` section that cannot start, before anything
+    is written: dask.distributed (and dask-jobqueue for a batch cluster) missing, or an
+    unknown cluster kind."""
+    import importlib.util
+
+    d = campaign.spec.dask
+    if importlib.util.find_spec("distributed") is None:
+        raise InputError("the dask executor needs dask.distributed: pip install "
+                         "'vsikit[cluster]'", field="executor.kind")
+    if d.scheduler:
+        return
+    if d.cluster not in ("local", "slurm", "pbs"):
+        raise InputError("must be local, slurm or pbs", file=str(campaign.file),
+                         field="dask.cluster")
+    if d.cluster != "local" and importlib.util.find_spec("dask_jobqueue") is None:
+        raise InputError("a Slurm/PBS Dask cluster needs dask-jobqueue: pip install "
+                         "'vsikit[cluster]'", field="dask.cluster")
 
 
 def dask_client(campaign: Campaign, workers: int | None = None) -> object:
