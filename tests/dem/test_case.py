@@ -166,3 +166,15 @@ def test_unreadable_case_files_are_named(content: bytes, tmp_path: Path) -> None
         load_case(p)
     with pytest.raises(InputError, match="is a folder"):
         load_case(tmp_path)
+
+
+def test_particle_ids_stay_exact_in_the_engines_dump_format_up_to_the_count_bound() -> None:
+    # the local dumps write ids as doubles with %g (six significant digits): exact up to
+    # 1e6, so the bound on particles.count must not pass it
+    from vsikit.dem.limits import BOUNDS
+
+    high = int(BOUNDS["particles.count"].high)
+    assert high <= 1_000_000
+    for pid in [*range(1, 2000), *range(high - 2000, high + 1)]:
+        assert float(f"{pid:g}") == pid
+    assert float(f"{1_000_001:g}") != 1_000_001  # why the bound matters
