@@ -68,11 +68,18 @@ def _mass_shares(feed: PSD) -> np.ndarray:
     return feed.fractions / max(float(feed.fractions.sum()), 1e-300)
 
 
-def saturation_warning(vsi: VSICrusher, feed: PSD, tip_speed_m_s: float | None = None
-                       ) -> ModelWarning | None:
-    """Warn when classes with ``S > 0.99`` hold more than half of the feed mass."""
+def _selections(vsi: VSICrusher, feed: PSD, v: float,
+                given: list[np.ndarray] | None) -> list[np.ndarray]:
+    """Each impact's selection vector at ``v`` (``given``: already computed)."""
+    return given if given is not None else [s[0] for s in vsi.selections(feed.grid, [v])]
+
+
+def saturation_warning(vsi: VSICrusher, feed: PSD, tip_speed_m_s: float | None = None,
+                       selections: list[np.ndarray] | None = None) -> ModelWarning | None:
+    """Warn when classes with ``S > 0.99`` hold more than half of the feed mass
+    (``selections``: each impact's selection at this speed, if already computed)."""
     v = vsi.tip_speed_m_s if tip_speed_m_s is None else float(tip_speed_m_s)
-    s = vsi.selections(feed.grid, [v])[0][0]
+    s = _selections(vsi, feed, v, selections)[0]
     f = _mass_shares(feed)
     sat = s > SATURATED_S
     share = float(f[sat].sum())
@@ -90,15 +97,16 @@ def saturation_warning(vsi: VSICrusher, feed: PSD, tip_speed_m_s: float | None =
         {"tip_speed_m_s": v, "saturated_mass_pct": 100 * share, "above_mm": above_mm})
 
 
-def no_breakage_warning(vsi: VSICrusher, feed: PSD, tip_speed_m_s: float | None = None
-                        ) -> ModelWarning | None:
+def no_breakage_warning(vsi: VSICrusher, feed: PSD, tip_speed_m_s: float | None = None,
+                        selections: list[np.ndarray] | None = None) -> ModelWarning | None:
     """Warn when less than :data:`NO_BREAKAGE_SHARE` of the feed mass is selected (by any of
-    the impacts) at this tip speed: the product is then the feed."""
+    the impacts) at this tip speed: the product is then the feed (``selections`` as for
+    :func:`saturation_warning`)."""
     v = vsi.tip_speed_m_s if tip_speed_m_s is None else float(tip_speed_m_s)
     f = _mass_shares(feed)
     unbroken = np.ones_like(f)
-    for s in vsi.selections(feed.grid, [v]):
-        unbroken *= 1.0 - s[0]
+    for s in _selections(vsi, feed, v, selections):
+        unbroken *= 1.0 - s
     share = float((f * (1.0 - unbroken)).sum())
     if share >= NO_BREAKAGE_SHARE:
         return None
@@ -138,8 +146,9 @@ def model_warnings(vsi: VSICrusher, feed: PSD,
     """
     out: list[ModelWarning] = []
     for v in tip_speeds_m_s or (vsi.tip_speed_m_s,):
+        selections = _selections(vsi, feed, v, None)  # one computation for both checks
         for check in (saturation_warning, no_breakage_warning):
-            w = check(vsi, feed, v)
+            w = check(vsi, feed, v, selections)
             if w is not None:
                 out.append(w)
     t = top_size_warning(feed, vsi.rock.top_size_mm, vsi.rock.name)
