@@ -44,7 +44,7 @@ from vsikit.dem.lock import RunLock
 from vsikit.dem.process import Interrupted, SignalGuard
 from vsikit.dem.run_folder import build_run, clean_run, load_run
 from vsikit.dem.run_outcome import Progress, RunResult
-from vsikit.dem.script import segment_ends, segment_folder, segments_script
+from vsikit.dem.script import segment_ends, segment_folder, segment_starts, segments_script
 from vsikit.dem.segment_engine import SCRIPT, SegmentEngine
 from vsikit.errors import InputError, VsikitError
 
@@ -138,6 +138,7 @@ class _Run:
         self._engine_running = False
         self.engine_run: SegmentEngine | None = None
         self.particles = 0
+        self.resumed: int | None = None  # the checkpoint this call started from
 
     def _parse(self, final: bool = False) -> None:
         t1, c1 = time.perf_counter(), time.process_time()
@@ -168,8 +169,9 @@ class _Run:
         state = cp.state(run_dir)
         if state:
             self.parser.restore(state)
-        resumed = cp.step or None
-        before = read_status(run_dir).get("n_ranks")
+        resumed = self.resumed = cp.step or None
+        previous = read_status(run_dir)
+        before = previous.get("n_ranks")
         if resumed and before is not None and int(before) != self.n_ranks:
             warnings.warn(f"{run_dir}: resuming on {self.n_ranks} rank(s) a run that ran on "
                           f"{before} up to step {cp.step}: the engine is deterministic for one "
@@ -177,7 +179,7 @@ class _Run:
                           f"uninterrupted run's on either count (resume with --np {before} "
                           "for that)", stacklevel=2)
             write_status(run_dir, {"rank_changes": [
-                *read_status(run_dir).get("rank_changes", []),
+                *previous.get("rank_changes", []),
                 {"step": cp.step, "from": int(before), "to": self.n_ranks}]})
         write_status(run_dir, {"status": "running", "n_ranks": self.n_ranks,
                                 "resumed_from_step": resumed, "last_step": cp.step,
@@ -225,8 +227,6 @@ class _Run:
             self._stop_engine()
             write_status(run_dir, {"status": "failed", "errors": [str(exc)[:500]]})
             raise
-        finally:
-            self._stop_engine()
         raise AssertionError("unreachable: the last segment ends the run")
 
     def _start_part(self, start: int) -> None:
@@ -283,7 +283,7 @@ class _Run:
         """A new engine on every segment from ``start``, each segment's dump folder empty."""
         run_dir = self.run_dir
         cps.write_atomic(run_dir / SCRIPT, segments_script(self.case, self.meshes, start, feed))
-        for s in [start, *(e for e in segment_ends(self.case)[:-1] if e > start)]:
+        for s in segment_starts(self.case, start):
             cps.clear_dumps(run_dir, only=s)
             (run_dir / segment_folder(s)).mkdir(parents=True)
         eng = SegmentEngine(run_dir, self.engine, self.n_ranks, self.lock, start, feed)
@@ -339,8 +339,10 @@ class _Run:
         rank = _RANK_KILLED.search(out)
         if rank and not errors:  # mpirun's banner for a rank that died: say it plainly
             sig = int(rank.group(2))
-            name = signal.Signals(sig).name if sig in signal.Signals._value2member_map_ \
-                else str(sig)
+            try:
+                name = signal.Signals(sig).name
+            except ValueError:
+                name = str(sig)
             killed, tail = "", [f"engine rank {rank.group(1)} was killed by signal {sig} "
                                 f"({name}{', e.g. out of memory' if sig == 9 else ''})"]
         last = read_status(self.run_dir).get("last_step", start)
@@ -354,8 +356,7 @@ class _Run:
         assert self.progress is not None
         case = self.case
         wall = time.perf_counter() - self.t0
-        status = read_status(self.run_dir)
-        done = step - int(status.get("resumed_from_step") or 0)
+        done = step - (self.resumed or 0)
         eta = wall / done * (case.n_steps - step) if done > 0 else float("nan")
         self.progress(Progress(step, case.n_steps, step * case.time_step_s,
                                case.n_steps * case.time_step_s, self.particles, wall, eta))

@@ -329,8 +329,15 @@ def segments_script(case: Case, meshes: list[Mesh], start_step: int, feed: bool 
     (1, 2, 2)
     """
     ends = [e for e in segment_ends(case) if e > start_step]
-    texts = []
-    for end in ends:
-        texts.append(segment_script(case, meshes, start_step, end, feed))
-        start_step = end
-    return "clear\n".join(texts)
+    return "clear\n".join(segment_script(case, meshes, s, e, feed)
+                          for s, e in zip(segment_starts(case, start_step), ends, strict=True))
+
+
+def segment_starts(case: Case, start_step: int) -> list[int]:
+    """First step of each segment from the one that starts at ``start_step`` on.
+
+    >>> from vsikit.dem.case import case_from_dict
+    >>> segment_starts(case_from_dict({"run": {"simulated_time_s": 0.025}}), 5025)
+    [5025, 10050]
+    """
+    return [start_step, *(e for e in segment_ends(case)[:-1] if e > start_step)]

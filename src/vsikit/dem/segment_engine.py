@@ -142,8 +142,8 @@ class SegmentEngine:
         """Seconds the engine has run (up to now, or to its end); 0 before it started."""
         if self._proc is None:
             return 0.0
-        return (self._ended if not self.running() and self._ended else time.perf_counter()
-                ) - self._t0
+        self.running()  # notes the end, if it came
+        return (self._ended or time.perf_counter()) - self._t0
 
     def poll(self, wait_s: float) -> bool:
         """Wait up to ``wait_s`` for the engine to end, then read the new log lines; True
@@ -177,8 +177,8 @@ class SegmentEngine:
             self._out = None
 
     def result(self) -> tuple[int, str]:
-        """Exit code and screen text of the ended engine."""
+        """Exit code and screen text of the ended engine (the caller then calls
+        :meth:`stop`, which tidies up)."""
         assert self._proc is not None
         rc = self._proc.wait()
-        self.stop()
         return rc, self.screen.read_text(errors="replace") if self.screen.exists() else ""
