@@ -17,6 +17,10 @@ from vsikit.errors import InputError
 #: Progeny models a rock can record: the thesis's cubic (Eq. 2, energy-independent; every
 #: rock calibrated before the t-family existed) and the JK t-family per impact energy.
 PROGENY_MODELS = ("cubic", "t10")
+#: Selection models a rock can record: thesis Eq. 1 (``eq1``, ``f_mat``, ``E0_min``,
+#: ``alpha``; every Table 3 row) and a log-normal strength per size (``lognormal``,
+#: ``e50_kj_kg``, ``strength_sd``, ``strength_size_exp``; :mod:`vsikit.breakage.strength`).
+SELECTION_MODELS = ("eq1", "lognormal")
 
 #: The progeny and surface-breakage values of a new rock, and of the published Table 3 rows
 #: (which give no appearance): chosen so that Table 3's rocks give VSI-like fines
@@ -24,12 +28,19 @@ PROGENY_MODELS = ("cubic", "t10")
 VSI_DEFAULTS: dict[str, object] = {
     "progeny": "t10", "t10_max": 0.3, "t10_rate_t_kwh": 1.0, "fine_slope": 0.6,
     "surface_rate_kg_kj": 0.01, "surface_size_ratio": 0.03, "surface_slope": 0.5,
+    "selection": "eq1", "e50_kj_kg": 2.5, "strength_sd": 0.6, "strength_size_exp": 0.5,
 }
+#: The model fields that name a model (text), not a number.
+MODEL_CHOICES = frozenset({"progeny", "selection"})
 
 #: The names of a rock's progeny and surface-breakage fields (the keys of
 #: :data:`VSI_DEFAULTS`): what a plant's VSI unit, a case's ``[rock]`` and a stored rock
 #: carry besides Eq. 1's ``f_mat``, ``e0_min``, ``alpha`` and the cubic's ``beta``.
 MODEL_FIELDS: tuple[str, ...] = tuple(VSI_DEFAULTS)
+#: The number fields among :data:`MODEL_FIELDS`.
+MODEL_NUMBERS: tuple[str, ...] = tuple(k for k in MODEL_FIELDS if k not in MODEL_CHOICES)
+#: The log-normal strength's parameters (RockParameters fields).
+STRENGTH_FIELDS = ("e50_kj_kg", "strength_sd", "strength_size_exp")
 
 
 @dataclass(frozen=True)
@@ -81,6 +92,17 @@ class RockParameters:
         Coarsest surface progeny relative to the parent size (0 - 1].
     surface_slope:
         Gaudin-Schuhmann slope of the surface progeny (dimensionless).
+    selection:
+        The selection model (:data:`SELECTION_MODELS`): ``"eq1"`` (default, thesis Eq. 1
+        with ``f_mat``, ``e0_min``, ``alpha``) or ``"lognormal"`` (a log-normal strength
+        per size with the next three values; Eq. 1's are then unused, and the t-family is
+        evaluated at the size-normalised energy, :mod:`vsikit.breakage.strength`).
+    e50_kj_kg:
+        Median one-impact breakage energy of a 10 mm particle (kJ/kg), ``E50_ref``.
+    strength_sd:
+        Log standard deviation of particle strengths ``sigma`` (dimensionless, > 0).
+    strength_size_exp:
+        Size exponent ``phi`` of ``E50(x) = E50_ref (x / 10 mm)^(-phi)`` (dimensionless).
 
     Examples
     --------
@@ -92,6 +114,9 @@ class RockParameters:
     >>> vsi_rock = RockParameters(1.36, 15.45, 0.85, **VSI_DEFAULTS)
     >>> vsi_rock.t10_progeny.t10_max, vsi_rock.surface_model.rate_kg_kj > 0
     (0.3, True)
+    >>> strong = vsi_rock.with_values(selection="lognormal", e50_kj_kg=4.0)
+    >>> strong.selection, strong.e50_kj_kg, strong.strength_sd
+    ('lognormal', 4.0, 0.6)
     """
 
     f_mat: float
@@ -110,6 +135,10 @@ class RockParameters:
     surface_rate_kg_kj: float = 0.0
     surface_size_ratio: float = 0.03
     surface_slope: float = 0.5
+    selection: str = "eq1"
+    e50_kj_kg: float = 2.5
+    strength_sd: float = 0.6
+    strength_size_exp: float = 0.5
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "convention", get_convention(self.convention).name)
@@ -133,6 +162,26 @@ class RockParameters:
                         ("fine_slope", t.fine_slope), ("surface_rate_kg_kj", sb.rate_kg_kj),
                         ("surface_size_ratio", sb.size_ratio), ("surface_slope", sb.slope)):
             object.__setattr__(self, name, v)
+        self._check_strength()
+
+    def _check_strength(self) -> None:
+        key = str(self.selection).strip().lower()
+        if key not in SELECTION_MODELS:
+            raise InputError(f"unknown selection model {self.selection!r}; use "
+                             f"{' or '.join(repr(m) for m in SELECTION_MODELS)}",
+                             field="selection")
+        object.__setattr__(self, "selection", key)
+        limits = {"e50_kj_kg": (0.0, 1e4), "strength_sd": (0.0, 5.0),
+                  "strength_size_exp": (-3.0, 3.0)}
+        for name, (lo, hi) in limits.items():
+            v = float(getattr(self, name))
+            if not np.isfinite(v) or not lo < v <= hi:
+                raise InputError(f"must be a finite number in ({lo:g}, {hi:g}], got {v}",
+                                 field=name)
+            object.__setattr__(self, name, v)
+        if key == "lognormal" and self.convention != DEFAULT_CONVENTION:
+            raise InputError(f"the log-normal strength is read in {DEFAULT_CONVENTION} "
+                             f"(E50 in kJ/kg); got {self.convention}", field="convention")
 
     @property
     def energy_convention(self) -> EnergyConvention:
@@ -169,7 +218,9 @@ class RockParameters:
                 "t10_max": self.t10_max, "t10_rate_t_kwh": self.t10_rate_t_kwh,
                 "fine_slope": self.fine_slope, "surface_rate_kg_kj": self.surface_rate_kg_kj,
                 "surface_size_ratio": self.surface_size_ratio,
-                "surface_slope": self.surface_slope}
+                "surface_slope": self.surface_slope, "selection": self.selection,
+                "e50_kj_kg": self.e50_kj_kg, "strength_sd": self.strength_sd,
+                "strength_size_exp": self.strength_size_exp}
 
 
 @dataclass(frozen=True)

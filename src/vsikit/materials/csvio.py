@@ -4,9 +4,9 @@ One record per row, header on row 1. Columns (only the first five are required):
 
 ``name, rock_type, f_mat, e0_min, alpha`` then ``site, location, top_size_mm, feed_source,
 beta1, beta2, beta3, beta4, provenance, data_source, fit_rms_pct, notes, energy_convention,
-energy_source, flags, progeny_model, progeny_params, surface, param_sources`` (the last
-three JSON objects: :mod:`vsikit.materials.models`; a row without them is the cubic of its
-beta, without surface breakage, its sources ``unknown``).
+energy_source, flags, progeny_model, progeny_params, surface, param_sources, strength``
+(the last four JSON objects: :mod:`vsikit.materials.models`; a row without them is the
+cubic of its beta, without surface breakage, its sources ``unknown``, selecting by Eq. 1).
 
 ``energy_source`` is the identifier of the energy source the values were calibrated under
 (:mod:`vsikit.vsi.energy_id`, e.g. ``default`` or ``table:statistic=mean,sha256=...``).

@@ -34,6 +34,10 @@ version 5
     surface breakage their published rows carry (``vsikit.breakage.params.VSI_DEFAULTS``).
     The columns are added with SQLAlchemy types compiled for the database's dialect
     (SQLite and PostgreSQL).
+version 6
+    adds ``strength`` (JSON object of a log-normal strength per size: ``e50_kj_kg``,
+    ``strength_sd``, ``strength_size_exp``; NULL, as every older row gets, for a rock that
+    selects by thesis Eq. 1).
 
 :func:`ensure_schema` brings a database to :data:`~vsikit.materials.schema.CURRENT_VERSION`:
 an empty one is created at the current layout and seeded with the thesis's Table 3
@@ -44,7 +48,7 @@ advisory lock), and a failed step leaves the database as it was.
 Examples
 --------
 >>> [v for v, _, _ in MIGRATIONS]
-[2, 3, 4, 5]
+[2, 3, 4, 5, 6]
 """
 
 from __future__ import annotations
@@ -221,12 +225,18 @@ def _to_v5(conn: Connection) -> None:
                                         surface=None, param_sources=unknown))
 
 
+def _to_v6(conn: Connection) -> None:
+    """Version 5 -> 6: the log-normal strength (NULL: the rock selects by Eq. 1)."""
+    _add_column(conn, "strength", Text())
+
+
 #: Ordered upgrade steps: (version reached, description, step).
 MIGRATIONS: list[tuple[int, str, Callable[[Connection], None]]] = [
     (2, "record names, location, appearance beta, data source, fit quality, notes", _to_v2),
     (3, "energy convention of the parameters and flags", _to_v3),
     (4, "energy source the parameters were calibrated under", _to_v4),
     (5, "progeny model, surface breakage and parameter sources", _to_v5),
+    (6, "log-normal strength per size", _to_v6),
 ]
 
 

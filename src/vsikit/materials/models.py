@@ -1,5 +1,5 @@
-"""The breakage model a stored rock carries: its progeny model, surface breakage and the
-source of every parameter.
+"""The breakage model a stored rock carries: its progeny model, surface breakage, its
+selection model (Eq. 1 or a log-normal strength) and the source of every parameter.
 
 A calibration fits more than Eq. 1's f_mat, E0_min and alpha: a progeny model with its
 own parameters (thesis Eq. 2's cubic; the JK t-family per impact energy, ``t10``; or an
@@ -60,8 +60,10 @@ PROGENY_MODELS: dict[str, tuple[str, ...]] = {
 APPEARANCE_MODELS = frozenset({"t10e", "t10-fixed"})
 #: The surface-breakage parameters a record stores (RockParameters field names).
 SURFACE_NAMES = ("surface_rate_kg_kj", "surface_size_ratio", "surface_slope")
+#: The log-normal strength's parameters a record stores (RockParameters field names).
+STRENGTH_NAMES = ("e50_kj_kg", "strength_sd", "strength_size_exp")
 #: The record fields of a rock's breakage model (the keys :func:`model_fields` returns).
-RECORD_FIELDS = ("progeny_model", "progeny_params", "surface", "param_sources")
+RECORD_FIELDS = ("progeny_model", "progeny_params", "surface", "param_sources", "strength")
 #: Where a stored parameter value comes from.
 PARAMETER_SOURCES = ("cuts", "prior", "held", "published", "unknown")
 #: Sources whose values never enter a calibration prior: they are the prior's own.
@@ -113,6 +115,20 @@ def check_surface(surface: Mapping[str, Any] | None) -> Pairs:
         SurfaceBreakage(*(v for _, v in pairs))
     except InputError as exc:
         raise InputError(exc.message, field="surface") from None
+    return pairs
+
+
+def check_strength(strength: Mapping[str, Any] | None) -> Pairs:
+    """A log-normal strength (:data:`STRENGTH_NAMES`), validated; ``()`` for Eq. 1."""
+    if not strength:
+        return ()
+    pairs = _numbers(dict(strength), STRENGTH_NAMES, "strength", "the log-normal strength")
+    try:
+        v = dict(pairs)
+        RockParameters(0.0, 0.0, 0.0, selection="lognormal", e50_kj_kg=v["e50_kj_kg"],
+                       strength_sd=v["strength_sd"], strength_size_exp=v["strength_size_exp"])
+    except InputError as exc:
+        raise InputError(exc.message, field="strength") from None
     return pairs
 
 
@@ -178,11 +194,12 @@ class ModelledRock(RockParameters):
 
 def model_fields(rock: RockParameters) -> dict[str, Any]:
     """The :class:`~vsikit.materials.RockRecord` fields of ``rock``'s breakage model: the
-    progeny model and its parameters, surface breakage, parameter sources.
+    progeny model and its parameters, surface breakage, parameter sources and the
+    log-normal strength (``None`` for Eq. 1's selection).
 
     >>> f = model_fields(RockParameters(1.0, 20.0, 0.9))
-    >>> f["progeny_model"], f["surface"]["surface_rate_kg_kj"]
-    ('cubic', 0.0)
+    >>> f["progeny_model"], f["surface"]["surface_rate_kg_kj"], f["strength"]
+    ('cubic', 0.0, None)
     """
     fitted = getattr(rock, "fitted_appearance", "")
     if fitted:
@@ -192,15 +209,20 @@ def model_fields(rock: RockParameters) -> dict[str, Any]:
         params = {n: getattr(rock, n) for n in PROGENY_MODELS[model]}
     return {"progeny_model": model, "progeny_params": params,
             "surface": {n: getattr(rock, n) for n in SURFACE_NAMES},
-            "param_sources": dict(getattr(rock, "param_sources", ()))}
+            "param_sources": dict(getattr(rock, "param_sources", ())),
+            "strength": {n: getattr(rock, n) for n in STRENGTH_NAMES}
+            if rock.selection == "lognormal" else None}
 
 
 def modelled_rock(base: RockParameters, progeny_model: str, progeny_params: Pairs,
-                  surface: Pairs, param_sources: Labels) -> ModelledRock:
-    """``base`` (selection, beta, name, convention ...) with a stored breakage model."""
+                  surface: Pairs, param_sources: Labels, strength: Pairs = ()) -> ModelledRock:
+    """``base`` (Eq. 1's values, beta, name, convention ...) with a stored breakage model
+    (a non-empty ``strength``: the log-normal strength selects instead of Eq. 1)."""
     fields = {k: getattr(base, k) for k in ("name", "convention", "uncertainty",
                                             "top_size_mm", "energy_source")}
     model: dict[str, Any] = dict(surface)
+    if strength:
+        model.update(selection="lognormal", **dict(strength))
     if progeny_model in APPEARANCE_MODELS:
         model.update(fitted_appearance=progeny_model, fitted_appearance_params=progeny_params)
     else:

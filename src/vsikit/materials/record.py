@@ -17,6 +17,7 @@ from vsikit.materials.models import (
     ModelledRock,
     check_progeny,
     check_sources,
+    check_strength,
     check_surface,
     modelled_rock,
 )
@@ -106,6 +107,9 @@ class RockRecord:
     param_sources:
         Per parameter, where its value comes from: ``cuts``, ``prior``, ``held``,
         ``published`` or ``unknown``; ``prior`` and ``held`` values never enter a prior.
+    strength:
+        The log-normal strength that selects instead of Eq. 1: ``e50_kj_kg``,
+        ``strength_sd``, ``strength_size_exp`` (a mapping; empty or ``None``: Eq. 1).
     id, created_at:
         Set by the database (``None`` for a record not yet stored); ``created_at`` is UTC.
 
@@ -145,6 +149,7 @@ estimated, got 'guessed'
     progeny_params: Any = ()
     surface: Any = None
     param_sources: Any = ()
+    strength: Any = None
     id: int | None = None
     created_at: datetime | None = field(default=None, compare=False)
 
@@ -213,6 +218,13 @@ estimated, got 'guessed'
             except ValueError:
                 raise InputError("must be a JSON object", field="surface") from None
         object.__setattr__(self, "surface", check_surface(surface))
+        strength = self.strength
+        if isinstance(strength, str):
+            try:
+                strength = json.loads(strength)
+            except ValueError:
+                raise InputError("must be a JSON object", field="strength") from None
+        object.__setattr__(self, "strength", check_strength(strength))
         object.__setattr__(self, "param_sources",
                            check_sources(dict(self.param_sources or ())))
         if isinstance(self.uncertainty, dict):
@@ -237,7 +249,7 @@ estimated, got 'guessed'
                               convention=self.energy_convention, uncertainty=self.uncertainty,
                               top_size_mm=self.top_size_mm, energy_source=self.energy_source)
         return modelled_rock(base, self.progeny_model, self.progeny_params, self.surface,
-                             self.param_sources)
+                             self.param_sources, self.strength)
 
     @property
     def label(self) -> str:
@@ -263,5 +275,6 @@ estimated, got 'guessed'
             "progeny_model": self.progeny_model, "progeny_params": dict(self.progeny_params),
             "surface": dict(self.surface) if self.surface else None,
             "param_sources": dict(self.param_sources),
+            "strength": dict(self.strength) if self.strength else None,
             "created_at": self.created_at.isoformat() if self.created_at else None,
         }

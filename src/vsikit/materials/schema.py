@@ -1,6 +1,6 @@
 """ORM tables of the material database (schema version :data:`CURRENT_VERSION`).
 
-The tables, as of schema version 5:
+The tables, as of schema version 6:
 
 ``rocks``
     one row per rock record (:class:`vsikit.materials.RockRecord`), ``name`` unique;
@@ -30,7 +30,7 @@ from vsikit.materials.record import RockRecord
 from vsikit.vsi.energy_id import EnergySourceId
 
 #: The schema version this vsikit writes and reads.
-CURRENT_VERSION = 5
+CURRENT_VERSION = 6
 
 
 class Base(DeclarativeBase):
@@ -74,6 +74,7 @@ class RockRow(Base):
     progeny_params: Mapped[str | None] = mapped_column(Text, nullable=True)
     surface: Mapped[str | None] = mapped_column(Text, nullable=True)
     param_sources: Mapped[str | None] = mapped_column(Text, nullable=True)
+    strength: Mapped[str | None] = mapped_column(Text, nullable=True)
 
 
 class SchemaVersionRow(Base):
@@ -115,7 +116,8 @@ def row_values(rec: RockRecord, created_at: datetime | None = None) -> dict[str,
             "progeny_model": rec.progeny_model,
             "progeny_params": json.dumps(dict(rec.progeny_params)),
             "surface": json.dumps(dict(rec.surface)) if rec.surface else None,
-            "param_sources": json.dumps(dict(rec.param_sources))}
+            "param_sources": json.dumps(dict(rec.param_sources)),
+            "strength": json.dumps(dict(rec.strength)) if rec.strength else None}
 
 
 def to_record(row: RockRow) -> RockRecord:
@@ -134,7 +136,7 @@ def to_record(row: RockRow) -> RockRecord:
         energy_source=stored_source(row.energy_kind, row.energy_params).text,
         progeny_model=row.progeny_model or "cubic",
         progeny_params=json.loads(row.progeny_params or "{}"), surface=row.surface,
-        param_sources=json.loads(row.param_sources or "{}"))
+        param_sources=json.loads(row.param_sources or "{}"), strength=row.strength)
 
 
 def stored_source(kind: str | None, params: str | None) -> EnergySourceId:

@@ -38,7 +38,7 @@ from pathlib import Path
 from typing import Any
 
 from vsikit import bounds
-from vsikit.breakage.params import DEFAULT_BETA, MODEL_FIELDS, RockParameters
+from vsikit.breakage.params import DEFAULT_BETA, MODEL_CHOICES, MODEL_FIELDS, RockParameters
 from vsikit.errors import InputError, referenced_file
 from vsikit.optimize.spec import check_keys
 from vsikit.psd.distribution import PSD
@@ -135,7 +135,7 @@ def _rock(table: dict[str, Any], base: Path, file: str, seed: int,
             name=text_value(table.get("name", table.get("material")), file=file,
                             field="rock.name", default=""),
             energy_source=None if stored is None else stored.energy_source,
-            **{k: table[k] if k == "progeny" else _get(table, k, file, "rock")
+            **{k: table[k] if k in MODEL_CHOICES else _get(table, k, file, "rock")
                for k in MODEL_FIELDS if k in table})
     except InputError as exc:
         raise InputError(exc.message, file=file, field=exc.field) from None

@@ -22,7 +22,7 @@ from vsikit.psd.grid import SizeGrid
 from vsikit.vsi.energy import AnalyticEnergy, EnergySource, surface_energy_ratio
 from vsikit.vsi.energy_id import mismatch as energy_mismatch
 from vsikit.vsi.kinematics import ExitKinematics
-from vsikit.vsi.quantile_selection import class_selection
+from vsikit.vsi.rock_selection import progeny_energies, rock_class_selection
 from vsikit.vsi.t_family_transfer import scaled_energies, t_family_transfer
 
 #: Default drive efficiency (motor, belts, bearings): electrical power in = rotor work / 0.9.
@@ -226,14 +226,10 @@ class VSICrusher:
         """:meth:`selections` computed."""
         energies, weights = self.energy_source.class_energies(grid, v, self.rotor_radius_m)
         x = grid.representative_m
-        r = self.rock
-        conv = r.energy_convention
         out = []
         for k in range(self.impacts):
             e = scaled_energies(energies, self.later_impact_energy_ratio**k)
-            out.append(class_selection(x, e, weights, r.f_mat, r.e0_min, r.alpha,
-                                       size_unit_m=conv.size_unit_m,
-                                       energy_unit_j_kg=conv.energy_unit_j_kg))
+            out.append(rock_class_selection(x, e, weights, self.rock))
         return out
 
     def breakage_matrices(self, grid: SizeGrid, tip_speeds_m_s: ArrayLike
@@ -269,10 +265,12 @@ class VSICrusher:
         """One matrix ``T`` per impact, shape ``(m, n, n)``: ``p' = T p`` for class fractions.
 
         Per tip speed, class ``j`` and energy quantile ``q`` (weight ``w``, energy ``W``):
-        ``S_jq`` from Eq. 1; broken mass goes to the t-family of ``t10(W_jq)`` (or the
-        cubic); the unbroken share ``1 - S_jq`` loses ``a(r W_jq)`` to the surface
-        progeny (``r`` the DEM's rock-on-rock contact energy over the impact). Columns of
-        ``T`` sum to 1 (mass is conserved). Read-only for a few speeds (remembered).
+        ``S_jq`` from the rock's selection (Eq. 1 or the log-normal strength); broken
+        mass goes to the t-family of ``t10(W_jq)`` (at the size-normalised energy under the
+        log-normal strength) or the cubic; the unbroken share ``1 - S_jq`` loses
+        ``a(r W_jq)`` to the surface progeny (``r`` the DEM's rock-on-rock contact energy
+        over the impact). Columns of ``T`` sum to 1 (mass is conserved). Read-only for a
+        few speeds (remembered).
         """
         return _remembered(self, "_transfer_matrices", grid, tip_speeds_m_s)
 
@@ -283,7 +281,6 @@ class VSICrusher:
         n = grid.n_classes
         x = grid.representative_m
         r = self.rock
-        conv = r.energy_convention
         app: Any = self.appearance_model
         progeny = r.t10_progeny if self.appearance is None else None
         if progeny is None and hasattr(app, "at_energy"):
@@ -296,12 +293,10 @@ class VSICrusher:
         out = []
         for k in range(self.impacts):
             e = scaled_energies(energies, self.later_impact_energy_ratio**k)
-            s_q = class_selection(x, e, weights, r.f_mat, r.e0_min, r.alpha, per_quantile=True,
-                                  size_unit_m=conv.size_unit_m,
-                                  energy_unit_j_kg=conv.energy_unit_j_kg)
+            s_q = rock_class_selection(x, e, weights, r, per_quantile=True)
             ws = weights * s_q  # (m, n, q) broken share per quantile
             if progeny is not None:
-                t = t_family_transfer(grid, progeny, e, ws)
+                t = t_family_transfer(grid, progeny, progeny_energies(x, e, r), ws)
             else:
                 s_tot = ws.sum(axis=2)
                 bmat = bs_stream if bs_stream is not None else self.breakage_matrix(grid)[None]

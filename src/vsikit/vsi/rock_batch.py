@@ -38,11 +38,12 @@ from vsikit.vsi.t_family_transfer import scaled_energies
 
 
 def _batchable(vsis: Sequence[VSICrusher]) -> bool:
-    """Whether the machines differ in nothing but their rock's Eq. 1 and cubic values."""
+    """Whether the machines differ in nothing but their rock's Eq. 1 and cubic values (and
+    select by Eq. 1)."""
     first = vsis[0]
     for v in vsis:
         app: Any = v.appearance_model
-        if v.per_impact_progeny or hasattr(app, "at_energy"):
+        if v.per_impact_progeny or hasattr(app, "at_energy") or v.rock.selection != "eq1":
             return False
         if (v.energy_source != first.energy_source or v.rotor_radius_m != first.rotor_radius_m
                 or v.impacts != first.impacts

@@ -14,7 +14,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from vsikit.breakage.appearance import DEFAULT_BETA
-from vsikit.breakage.params import MODEL_FIELDS, RockParameters
+from vsikit.breakage.params import MODEL_FIELDS, MODEL_NUMBERS, RockParameters
 from vsikit.errors import InputError
 from vsikit.plant.stream import Stream
 from vsikit.plant.units.base import Unit, UnitOutput, check_range, float_tuple
@@ -43,8 +43,8 @@ class VSIUnit(Unit):
     f_mat, e0_min, alpha, beta:
         Rock breakage parameters (see :class:`vsikit.breakage.RockParameters`).
     progeny, t10_max, t10_rate_t_kwh, fine_slope, surface_rate_kg_kj, surface_size_ratio, \
-surface_slope:
-        The rock's progeny model and surface breakage (see
+surface_slope, selection, e50_kj_kg, strength_sd, strength_size_exp:
+        The rock's progeny model, surface breakage and selection model (see
         :class:`vsikit.breakage.RockParameters`; ``"cubic"`` and no surface breakage unless
         given). A ``material = NAME`` of the material database brings its own.
     material:
@@ -89,6 +89,10 @@ surface_slope:
     surface_rate_kg_kj: float = _ROCK["surface_rate_kg_kj"]
     surface_size_ratio: float = _ROCK["surface_size_ratio"]
     surface_slope: float = _ROCK["surface_slope"]
+    selection: str = _ROCK["selection"]
+    e50_kj_kg: float = _ROCK["e50_kj_kg"]
+    strength_sd: float = _ROCK["strength_sd"]
+    strength_size_exp: float = _ROCK["strength_size_exp"]
     material: str = ""
     impacts: int = 1
     friction: float = REFERENCE_FRICTION
@@ -123,7 +127,7 @@ surface_slope:
                 self.impacts != int(self.impacts) or self.impacts < 1:
             raise InputError(f"must be a whole number >= 1, got {self.impacts!r}",
                              field="impacts")
-        for key in MODEL_FIELDS[1:]:
+        for key in MODEL_NUMBERS:
             check_range(getattr(self, key), key)
         rock = RockParameters(self.f_mat, self.e0_min, self.alpha, self.beta,
                               name=self.material,
