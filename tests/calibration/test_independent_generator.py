@@ -78,13 +78,26 @@ def test_generator_is_a_plausible_vsi():
     "known gap (issue 19, item 3): the cubic fit's posterior has two f_mat basins (1.8 and "
     "0.07); with Table 3's 4 mm rows in the granite prior the MAP lands in the 1.8 basin, "
     "whose data fit is worse (Eq. 3: 29.4 against 21.3) and whose 65 m/s P80 misses by 9.9 % "
-    "(limit 8 %); fitting what the cuts fix (E50 reparametrisation) is not done yet"))
+    "(limit 8 %); the log-normal strength (selection='lognormal', fitting E50, its spread "
+    "and a size exponent) passes the same test; Eq. 1 stays the calibrator's default"))
 def test_two_speeds_predict_the_third_and_extrapolate():
+    _predict_the_third("eq1")
+
+
+def test_lognormal_strength_predicts_the_third_and_extrapolates():
+    """The log-normal strength per size (fitted: E50 of 10 mm, its spread, a size exponent)
+    follows this Weibull-strength generator from two speeds: P80 at 65 m/s within 1 %
+    where Eq. 1's cubic misses by 9.9 %."""
+    _predict_the_third("lognormal")
+
+
+def _predict_the_third(selection: str) -> None:
     feed = PSD.from_passing(SIEVES_MM, np.round(100 * _feed_passing(SIEVES_MM), 6), name="feed")
     cuts = {v: _cut(v, feed) for v in (65.0, 69.0, 74.0, 79.0, 85.0)}
     limits = {74.0: (0.08, 0.05), 65.0: (0.12, 0.08), 85.0: (0.12, 0.08)}
     for appearance in ("cubic", "t10e"):
-        cal = Calibrator(seed=0, appearance=appearance).fit([cuts[69.0], cuts[79.0]])
+        cal = Calibrator(seed=0, appearance=appearance, selection=selection).fit(
+            [cuts[69.0], cuts[79.0]])
         for v, (tol20, tol) in limits.items():
             pred = cal.predict(feed, v, RADIUS_M)
             meas = cuts[v].product

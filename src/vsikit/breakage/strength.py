@@ -130,3 +130,20 @@ def normalised_energy_factor(x_m: ArrayLike, size_exp: float) -> NDArray[np.floa
     [1.0, 0.5]
     """
     return (np.asarray(x_m, dtype=float) * 1e3 / X_REF_MM) ** size_exp
+
+
+def eq1_strength(f_mat: float, e0_min: float, alpha: float, x_ref: float = X_REF_MM
+                 ) -> tuple[float, float]:
+    """``(E50_ref, phi)`` of an Eq. 1 rock: its one-impact median energy at ``x_ref`` (the
+    rock's units) and the local size exponent ``-d ln E50 / d ln x`` there.
+
+    ``E50(x) = E0_min x^(-alpha) + ln 2 / (f_mat x)``, so ``phi`` lies between ``alpha``
+    and 1 (Källered: 0.851). What a log-normal rock's prior takes from Eq. 1 rocks.
+
+    >>> e50, phi = eq1_strength(1.36, 15.45, 0.85)
+    >>> round(e50, 4), round(phi, 3)
+    (2.2333, 0.851)
+    """
+    e50, scale, _ = to_e50(f_mat, e0_min, alpha, x_ref)
+    threshold = e0_min * x_ref ** (-alpha)
+    return e50, float((alpha * threshold + LN2 * scale) / e50)

@@ -29,7 +29,8 @@ from numpy.typing import NDArray
 from vsikit.errors import InputError
 
 #: Parameters fitted (and drawn) in log space.
-LOG_NAMES = frozenset({"f_mat", "e0_min", "t10_rate"})
+LOG_NAMES = frozenset({"f_mat", "e0_min", "t10_rate", "t10_rate_t_kwh",
+                       "surface_rate_kg_kj", "e50_kj_kg", "strength_sd"})
 
 
 @dataclass(frozen=True)

@@ -60,7 +60,12 @@ from vsikit.calibration.parameters import (
     DEFAULT_VARY_T10,
     DEFAULT_VARY_T10E,
     DEFAULT_VARY_VSI,
+    LOG_PARAMS,
+    SELECTION_MODEL_NAMES,
+    STRENGTH_NAMES,
     ParameterSpace,
+    check_selection,
+    default_vary,
 )
 from vsikit.calibration.prior import Prior, prior_sd_z, table3_prior
 from vsikit.calibration.problem import (
@@ -130,6 +135,12 @@ class Calibrator:
         plain least-squares fit.
     rock_type:
         Geological type for the default prior.
+    selection:
+        ``"eq1"`` (default: thesis Eq. 1, ``f_mat``, ``e0_min``, ``alpha``) or
+        ``"lognormal"``: the log-normal strength per size (``e50_kj_kg``, ``strength_sd``,
+        ``strength_size_exp``, :mod:`vsikit.breakage.strength`), which replace Eq. 1's
+        three in the default ``vary``; its prior takes ``E50_ref`` and the size exponent
+        from the rock type's Eq. 1 rows (:func:`~vsikit.breakage.strength.eq1_strength`).
     """
 
     def __init__(self, *, vary: Sequence[str] | None = None,
@@ -139,7 +150,7 @@ class Calibrator:
                  optimizer: str = "multistart", n_starts: int = 8, n_candidates: int = 128,
                  seed: int = 0, impacts: int = 1, no_breakage_tol_pct: float = 1.0,
                  beta_sum_one: bool = True, prior: Prior | str | None = "table3",
-                 rock_type: str | None = None) -> None:
+                 rock_type: str | None = None, selection: str = "eq1") -> None:
         if appearance not in APPEARANCE_NAMES:
             raise InputError(f"unknown appearance {appearance!r}; use "
                              f"{', '.join(APPEARANCE_NAMES)}", field="appearance")
@@ -148,9 +159,10 @@ class Calibrator:
                              field="optimizer")
         if n_starts < 1 or n_candidates < n_starts:
             raise InputError("need 1 <= n_starts <= n_candidates", field="n_starts")
-        self.vary = tuple(vary) if vary is not None else {
+        self.selection = check_selection(selection)
+        self.vary = tuple(vary) if vary is not None else default_vary({
             "cubic": DEFAULT_VARY_CUBIC, "t10": DEFAULT_VARY_T10,
-            "t10e": DEFAULT_VARY_T10E, "vsi": DEFAULT_VARY_VSI}[appearance]
+            "t10e": DEFAULT_VARY_T10E, "vsi": DEFAULT_VARY_VSI}[appearance], self.selection)
         self.bounds = dict(bounds or {})
         self.start = start
         self.energy_source = energy_source if energy_source is not None else AnalyticEnergy()
@@ -175,7 +187,7 @@ class Calibrator:
         if self.start is None:
             if self.prior is None:
                 return {}
-            return {k: float(np.exp(v)) if k in ("f_mat", "e0_min") else float(v)
+            return {k: float(np.exp(v)) if k in LOG_PARAMS else float(v)
                     for k, v in self.prior.mean.items()}
         if isinstance(self.start, RockParameters):
             s = self.start
@@ -188,7 +200,8 @@ class Calibrator:
                 vary: Sequence[str] | None = None) -> CalibrationProblem:
         """The objective of these cuts under this calibrator's settings (for benchmarks)."""
         space = ParameterSpace.build(self.vary if vary is None else vary, self.appearance,
-                                     self.bounds, self._start_values(), self.beta_sum_one)
+                                     self.bounds, self._start_values(), self.beta_sum_one,
+                                     self.selection)
         return CalibrationProblem(list(cuts), space, self.appearance, self.energy_source,
                                   self.impacts)
 
@@ -310,25 +323,31 @@ class Calibrator:
         cov64 = np.asarray(cov_z, dtype=np.float64)
         directions = identify.principal_directions(names, cov64, prior_sd) if finite else []
         derived = identify.breakage_quantities(prob, z, cov64, prior_sd) \
-            if finite and {"f_mat", "e0_min", "alpha"} <= set(values) else []
+            if finite and self.selection == "eq1" else []
         labels = unique_labels(cuts)
         resm = prob.residual_matrix(z)
         resd = {lab: np.where(prob.masks[i], resm[i], np.nan) for i, lab in enumerate(labels)}
         rms = dict(zip(labels, (float(v) for v in prob.rms_per_cut(z)), strict=True))
-        rock, app = rock_and_appearance(values, self.appearance, name="calibrated")
+        rock, app = rock_and_appearance(values, self.appearance, name="calibrated",
+                                        selection=self.selection)
         self.appearance_: Appearance | None = app if app is not None else (
             CubicAppearance(rock.beta) if self.appearance == "cubic" else None)
-        all_names = ("f_mat", "e0_min", "alpha", "beta1", "beta2", "beta3", "beta4") + (
+        all_names = SELECTION_MODEL_NAMES[self.selection] + (
+            "beta1", "beta2", "beta3", "beta4") + (
             APPEARANCE_NAMES[self.appearance] if self.appearance != "cubic" else ())
         loose = loose_parameters(post, z, [n for n in names if identify.stored_label(
             det[n].shrinkage) == "cuts"], values, float(np.sqrt(s2)) if s2 >= 0 else np.nan)
         messages += loose_messages(loose)
         sources = identify.parameter_sources(all_names, det, prob.space.beta_sum_one, loose)
+        if self.selection == "lognormal":  # Eq. 1's values are unused: never a prior's
+            sources.update(dict.fromkeys(("f_mat", "e0_min", "alpha"), "held"))
         stored = STORED_APPEARANCE.get(self.appearance, rock.progeny)
         self.params_ = modelled_rock(rock, stored, tuple(
             (k, values[k]) for k in APPEARANCE_NAMES[self.appearance]) if stored in
             APPEARANCE_MODELS else tuple((k, getattr(rock, k)) for k in PROGENY_MODELS[stored]),
-            tuple((k, getattr(rock, k)) for k in SURFACE_NAMES), check_sources(sources))
+            tuple((k, getattr(rock, k)) for k in SURFACE_NAMES), check_sources(sources),
+            tuple((k, getattr(rock, k)) for k in STRENGTH_NAMES)
+            if self.selection == "lognormal" else ())
         self.stderr_ = {nm: stderr.get(nm, float("nan")) for nm in all_names}
         held = {nm: values[nm] for nm in all_names if nm not in names}
         self.result_ = CalibrationResult(

@@ -26,10 +26,17 @@ from numpy.typing import NDArray
 
 from vsikit.breakage.appearance import DEFAULT_BETA
 from vsikit.breakage.params import VSI_DEFAULTS, thesis_table3
+from vsikit.breakage.uncertainty import LOG_NAMES
 from vsikit.errors import InputError
 
 #: Parameters of the selection function (thesis Eq. 1 with vsikit's threshold reading).
 SELECTION_NAMES = ("f_mat", "e0_min", "alpha")
+#: Parameters of the log-normal strength per size (``selection="lognormal"``): the median
+#: one-impact breakage energy of 10 mm (kJ/kg), the log spread of strengths and the size
+#: exponent of the median (:mod:`vsikit.breakage.strength`).
+STRENGTH_NAMES = ("e50_kj_kg", "strength_sd", "strength_size_exp")
+#: The selection models the calibrator fits, and their parameters.
+SELECTION_MODEL_NAMES = {"eq1": SELECTION_NAMES, "lognormal": STRENGTH_NAMES}
 #: Parameters of the cubic appearance function (thesis Eq. 2).
 CUBIC_NAMES = ("beta1", "beta2", "beta3", "beta4")
 #: Parameters of the JK t10 appearance family.
@@ -46,9 +53,9 @@ VSI_NAMES = ("t10_max", "t10_rate_t_kwh", "fine_slope", "surface_rate_kg_kj",
 APPEARANCE_NAMES = {"cubic": CUBIC_NAMES, "t10": T10_NAMES, "t10e": T10E_NAMES,
                     "vsi": VSI_NAMES}
 
-#: Fitted in log space (positive scale parameters).
-LOG_PARAMS = frozenset({"f_mat", "e0_min", "t10_rate", "t10_rate_t_kwh",
-                        "surface_rate_kg_kj"})
+#: Fitted in log space (positive scale parameters); the same set a stored uncertainty draws
+#: in log space (:data:`vsikit.breakage.uncertainty.LOG_NAMES`).
+LOG_PARAMS = LOG_NAMES
 
 #: Default bounds in natural units: wide enough for every Table 3 row and well beyond.
 DEFAULT_BOUNDS: dict[str, tuple[float, float]] = {
@@ -68,6 +75,9 @@ DEFAULT_BOUNDS: dict[str, tuple[float, float]] = {
     "surface_rate_kg_kj": (1e-4, 0.5),
     "surface_size_ratio": (0.02, 1.0),
     "surface_slope": (0.1, 2.0),
+    "e50_kj_kg": (0.2, 50.0),
+    "strength_sd": (0.05, 2.0),
+    "strength_size_exp": (-0.5, 1.5),
 }
 
 #: Varied by default: the selection parameters and beta2, beta3. beta1 (the share of
@@ -93,7 +103,27 @@ def default_values() -> dict[str, float]:
     out.update({"t10": 0.2, "t10_shape": 0.8, "t10_max": 0.45, "t10_rate": 1.0})
     out.update({k: float(VSI_DEFAULTS[k]) for k in VSI_NAMES  # type: ignore[arg-type]
                 if k != "t10_max"})
+    out.update({k: float(VSI_DEFAULTS[k]) for k in STRENGTH_NAMES})  # type: ignore[arg-type]
     return out
+
+
+def default_vary(names: Sequence[str], selection: str) -> tuple[str, ...]:
+    """A default list of varied parameters with Eq. 1's three replaced by the selection
+    model's (the same list under ``"eq1"``).
+
+    >>> default_vary(DEFAULT_VARY_CUBIC, "lognormal")[:4]
+    ('e50_kj_kg', 'strength_sd', 'strength_size_exp', 'beta2')
+    """
+    own = SELECTION_MODEL_NAMES[check_selection(selection)]
+    return own + tuple(n for n in names if n not in SELECTION_NAMES)
+
+
+def check_selection(selection: str) -> str:
+    """The selection model's key, or an error naming the choices."""
+    if selection not in SELECTION_MODEL_NAMES:
+        raise InputError(f"unknown selection model {selection!r}; use "
+                         f"{', '.join(SELECTION_MODEL_NAMES)}", field="selection")
+    return selection
 
 
 @dataclass(frozen=True)
@@ -123,13 +153,14 @@ class ParameterSpace:
     bounds: tuple[tuple[float, float], ...]
     fixed: Mapping[str, float]
     beta_sum_one: bool = False
+    selection: str = "eq1"
 
     @classmethod
     def build(cls, vary: Sequence[str], appearance: str,
               bounds: Mapping[str, tuple[float, float]] | None = None,
               start: Mapping[str, float] | None = None,
-              beta_sum_one: bool = True) -> ParameterSpace:
-        """Check the names against the appearance model and fill defaults.
+              beta_sum_one: bool = True, selection: str = "eq1") -> ParameterSpace:
+        """Check the names against the selection and appearance models and fill defaults.
 
         With ``beta_sum_one`` (cubic only) beta4 is not fitted but follows as
         ``1 - beta1 - beta2 - beta3``, so the progeny curve reaches 1 at the parent size.
@@ -137,13 +168,15 @@ class ParameterSpace:
         if appearance not in APPEARANCE_NAMES:
             raise InputError(f"unknown appearance {appearance!r}; use "
                              f"{', '.join(APPEARANCE_NAMES)}", field="appearance")
-        allowed = SELECTION_NAMES + APPEARANCE_NAMES[appearance]
+        allowed = SELECTION_MODEL_NAMES[check_selection(selection)] + \
+            APPEARANCE_NAMES[appearance]
         names = tuple(dict.fromkeys(vary))
         tie = beta_sum_one and appearance == "cubic"
         for n in names:
             if n not in allowed:
-                raise InputError(f"cannot vary {n!r} with the {appearance} appearance; "
-                                 f"choose from {', '.join(allowed)}", field="vary")
+                raise InputError(f"cannot vary {n!r} with the {appearance} appearance and "
+                                 f"the {selection} selection; choose from "
+                                 f"{', '.join(allowed)}", field="vary")
             if tie and n == "beta4":
                 raise InputError("beta4 follows from beta1..beta3 (beta_sum_one=True); vary "
                                  "beta1..beta3, or set beta_sum_one=False", field="vary")
@@ -165,7 +198,7 @@ class ParameterSpace:
             values[n] = float(np.clip(values[n], lo, hi))
         if tie:
             values["beta4"] = 1.0 - values["beta1"] - values["beta2"] - values["beta3"]
-        return cls(names, tuple(b), values, tie)
+        return cls(names, tuple(b), values, tie, selection)
 
     @staticmethod
     def _fwd(name: str, v: float) -> float:

@@ -39,6 +39,7 @@ from numpy.typing import NDArray
 
 from vsikit.breakage.appearance import DEFAULT_BETA
 from vsikit.breakage.params import RockParameters
+from vsikit.breakage.strength import eq1_strength
 from vsikit.calibration.parameters import LOG_PARAMS
 from vsikit.errors import InputError
 from vsikit.materials.models import NOT_FOR_PRIORS
@@ -46,6 +47,14 @@ from vsikit.materials.models import NOT_FOR_PRIORS
 #: Smallest prior standard deviation per parameter (in the fitted space: log for f_mat and
 #: E0_min), so that a tight band of near-identical rocks does not fix a parameter outright.
 MIN_SD: dict[str, float] = {"f_mat": 0.3, "e0_min": 0.1, "alpha": 0.03}
+
+#: Smallest prior SD of the log-normal strength's parameters (fitted space: log E50_ref,
+#: log sigma, phi).
+STRENGTH_MIN_SD: dict[str, float] = {"e50_kj_kg": 0.15, "strength_sd": 0.3,
+                                     "strength_size_exp": 0.15}
+#: The weak prior of the spread of strengths without log-normal rocks of the type: sigma
+#: 0.6 x/÷ e^0.5 (centre and SD of log sigma).
+STRENGTH_SD_PRIOR = (float(np.log(0.6)), 0.5)
 
 #: Weak priors of the appearance parameters (centre, standard deviation, in the fitted
 #: space): they only keep a flat direction of the progeny curve from drifting to a bound.
@@ -146,6 +155,8 @@ class Prior:
         centre = list(rocks) or list(every_rock)
         for name, (m, s_app) in APPEARANCE_PRIOR.items():
             mean[name], sd[name] = m, s_app
+        for name, (m, s_str) in strength_prior(rocks, every_rock).items():
+            mean[name], sd[name] = m, s_str
         return cls(mean, sd, label or f"{len(centre)} rocks", strength, n_centre)
 
     def rows(self, names: Sequence[str], z: NDArray[np.float64],
@@ -166,6 +177,45 @@ class Prior:
                 f"E0_min x/÷ {np.exp(self.sd['e0_min']):.2f} around "
                 f"{np.exp(self.mean['e0_min']):.3g}, alpha {self.mean['alpha']:.3f} +/- "
                 f"{self.sd['alpha']:.3f}")
+
+
+def _strength_values(rock: RockParameters) -> tuple[float, float, float]:
+    """``(log E50_ref, log sigma, phi)`` of a rock (sigma NaN for an Eq. 1 rock, which
+    carries no spread of strengths)."""
+    if rock.selection == "lognormal":
+        return (float(np.log(rock.e50_kj_kg)), float(np.log(rock.strength_sd)),
+                rock.strength_size_exp)
+    e50, phi = eq1_strength(rock.f_mat, rock.e0_min, rock.alpha)
+    return float(np.log(e50)), float("nan"), phi
+
+
+def strength_prior(rocks: Sequence[RockParameters], every_rock: Sequence[RockParameters]
+                   ) -> dict[str, tuple[float, float]]:
+    """Centre and SD (fitted space) of the log-normal strength's parameters.
+
+    ``E50_ref`` (log) and the size exponent come from the rock type's rocks (every rock
+    when the type has none): a log-normal rock's own values, an Eq. 1 rock's median
+    one-impact energy at 10 mm and local size exponent
+    (:func:`~vsikit.breakage.strength.eq1_strength`); SD their spread times
+    ``sqrt(1 + 1/n)``, at least :data:`STRENGTH_MIN_SD` (Eq. 1 rocks read this way are
+    an approximation). The spread of strengths ``sigma`` comes from log-normal rocks only
+    (Eq. 1 has none); without one it is :data:`STRENGTH_SD_PRIOR`, a weak prior.
+    """
+    centre = [r for r in (rocks or every_rock)
+              if r.selection == "lognormal" or _evidence([r], "e0_min")] or list(every_rock)
+    v = np.array([_strength_values(r) for r in centre])
+    every = np.array([_strength_values(r) for r in every_rock])
+    inflate = float(np.sqrt(1.0 + 1.0 / len(centre)))
+    out: dict[str, tuple[float, float]] = {}
+    for k, name in ((0, "e50_kj_kg"), (2, "strength_size_exp")):
+        spread = v[:, k] if len(centre) >= 3 else every[:, k]
+        s = float(np.std(spread, ddof=1)) if spread.size > 1 else 0.0
+        out[name] = (float(np.median(v[:, k])), max(s * inflate, STRENGTH_MIN_SD[name]))
+    sigmas = v[np.isfinite(v[:, 1]), 1]
+    out["strength_sd"] = (float(np.median(sigmas)), max(float(np.std(sigmas, ddof=1)) * inflate,
+                                                         STRENGTH_MIN_SD["strength_sd"])) \
+        if sigmas.size >= 3 else STRENGTH_SD_PRIOR
+    return out
 
 
 def table3_prior(rock_type: str | None = None, strength: float = 1.0,

@@ -43,7 +43,7 @@ from vsikit.breakage.appearance import (
     T10Appearance,
 )
 from vsikit.breakage.params import RockParameters
-from vsikit.calibration.parameters import VSI_NAMES, ParameterSpace
+from vsikit.calibration.parameters import STRENGTH_NAMES, VSI_NAMES, ParameterSpace
 from vsikit.calibration.prior import Prior
 from vsikit.calibration.site import BeltCut
 from vsikit.errors import InputError
@@ -68,14 +68,17 @@ def fine_rows(sim_pct: NDArray[np.float64], meas_pct: NDArray[np.float64]
                                        / (np.maximum(meas_pct, 0.0) + FINE_FLOOR_PCT))
 
 
-def rock_and_appearance(values: dict[str, float], appearance: str,
-                        name: str = "") -> tuple[RockParameters, Appearance | None]:
-    """Rock parameters and (for t10) the appearance object from a value dict."""
+def rock_and_appearance(values: dict[str, float], appearance: str, name: str = "",
+                        selection: str = "eq1") -> tuple[RockParameters, Appearance | None]:
+    """Rock parameters and (for t10) the appearance object from a value dict (under the
+    ``"lognormal"`` selection the rock selects by its log-normal strength)."""
     beta = (values["beta1"], values["beta2"], values["beta3"], values["beta4"])
     own: dict[str, Any] = {"progeny": "t10", **{k: values[k] for k in VSI_NAMES}} \
         if appearance == "vsi" else {}
-    rock = RockParameters(values["f_mat"], values["e0_min"], values["alpha"], beta, name=name,
-                          **own)
+    if selection == "lognormal":
+        own.update(selection="lognormal", **{k: values[k] for k in STRENGTH_NAMES})
+    rock = RockParameters(values.get("f_mat", 0.0), values.get("e0_min", 0.0),
+                          values.get("alpha", 0.0), beta, name=name, **own)
     if appearance in ("cubic", "vsi"):
         return rock, None
     if appearance == "t10e":
@@ -136,7 +139,8 @@ class CalibrationProblem:
     def crusher(self, values: dict[str, float], rotor_radius_m: float,
                 tip_speed_m_s: float = 70.0) -> VSICrusher:
         """The model crusher for a set of parameter values."""
-        rock, app = rock_and_appearance(values, self.appearance)
+        rock, app = rock_and_appearance(values, self.appearance,
+                                        selection=self.space.selection)
         if app is None and self.appearance == "cubic":
             app = CubicAppearance(rock.beta)
         return VSICrusher(rotor_radius_m, tip_speed_m_s, rock, energy_source=self.energy_source,

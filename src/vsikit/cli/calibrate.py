@@ -74,6 +74,10 @@ def calibrate(
         "--appearance", help="Progeny model: cubic (thesis Eq. 2), t10, t10e (t10 = "
                              "A (1 - exp(-b E)) at the stream's mean energy), or vsi (the "
                              "t-family per impact and surface breakage).")] = "cubic",
+    selection: Annotated[str, typer.Option(
+        "--selection", help="Selection model: eq1 (thesis Eq. 1: f_mat, E0_min, alpha) or "
+                            "lognormal (a log-normal strength per size: E50 of 10 mm in "
+                            "kJ/kg, its spread, a size exponent).")] = "eq1",
     no_prior: Annotated[bool, typer.Option(
         "--no-prior", help="Plain least squares, without the rock type's prior.")] = False,
     prior_strength: Annotated[float, typer.Option(
@@ -109,7 +113,7 @@ def calibrate(
                              extrapolate_tip_speeds_m_s=extrapolate,
                              vary=[v.strip() for v in vary.split(",") if v.strip()]
                              if vary else None, seed=seed, energy=energy,
-                             appearance=appearance, prior=not no_prior,
+                             appearance=appearance, selection=selection, prior=not no_prior,
                              prior_strength=prior_strength, record_name=name, force=force)
         out = run.as_dict()
         refusal = save_refusal(out, force) if save else None
@@ -131,6 +135,8 @@ def calibrate(
 
 
 def _format(o: dict[str, Any]) -> str:
+    from vsikit.calibration.parameters import SELECTION_MODEL_NAMES
+
     p = o["params"]
     lines = [f"{o['site']} ({o['rock_type']}){' - SYNTHETIC data' if o['synthetic'] else ''}",
              f"trained on {', '.join(f'{v:g}' for v in o['train_tip_speeds_m_s'])} m/s; "
@@ -138,18 +144,19 @@ def _format(o: dict[str, Any]) -> str:
              f"objective (Eq. 3) {o['objective']:.4g} %-pt^2, training RMS "
              f"{o['rms_total_pct']:.3f} %-pt, {o['elapsed_s']:.2f} s"]
     det = o.get("determination", {})
-    lines.append(f"  {'':7s} {'value':>10} {'90 % interval':>19} {'rel. SE':>8} "
+    lines.append(f"  {'':18s} {'value':>10} {'90 % interval':>19} {'rel. SE':>8} "
                  f"{'post/prior SD':>13}  from")
-    for k in ("f_mat", "e0_min", "alpha", *(n for n in det if n.startswith(("beta", "t10")))):
+    own = SELECTION_MODEL_NAMES.get(o.get("selection", "eq1"), SELECTION_MODEL_NAMES["eq1"])
+    for k in (*own, *(n for n in det if n not in own)):
         d = det.get(k)
         if d is None:
             if k in p:
                 held = "held at the prior's centre" if p.get("param_sources", {}).get(k) \
                     == "prior" else "held"
-                lines.append(f"  {k:7s} {p[k]:10.4g}   ({held})")
+                lines.append(f"  {k:18s} {p[k]:10.4g}   ({held})")
             continue
         lo, hi = d["interval_90"]
-        lines.append(f"  {k:7s} {d['value']:10.4g} {lo:9.4g} - {hi:<9.4g} "
+        lines.append(f"  {k:18s} {d['value']:10.4g} {lo:9.4g} - {hi:<9.4g} "
                      f"{_pct(d['relative_stderr']):>8} {_num(d['shrinkage']):>13}  "
                      f"{p.get('param_sources', {}).get(k, d['source'])}")  # as stored
     lines.append("  beta    " + ", ".join(f"{b:.4g}" for b in p["beta"]))

@@ -32,6 +32,7 @@ class CalibrationRun:
     seed: int
     appearance: str
     coarser: list[dict[str, Any]] = field(default_factory=list)
+    selection: str = "eq1"
 
     @property
     def calibrator(self) -> Any:
@@ -60,6 +61,7 @@ class CalibrationRun:
             "params": cal.params_.as_dict(), "stderr": cal.stderr_,
             "uncertainty": None if cal.uncertainty_ is None else cal.uncertainty_.as_dict(),
             "flags": list(res.flags), "appearance": self.appearance,
+            "selection": self.selection,
             "appearance_values": {k: v for k, v in res.values.items() if k.startswith("t10")},
             **{f"{k}_interval_90": list(v) for k, v in res.intervals_90.items()},
             "band_method": BAND_METHOD,
@@ -83,7 +85,7 @@ def calibrate_site(site_file: str | Path, *, db: str | None = None,
                    energy: EnergyOptions | None = None, appearance: str = "cubic",
                    prior: bool = True, prior_strength: float = 1.0,
                    record_name: str | None = None, force: bool = False,
-                   label: str | None = None) -> CalibrationRun:
+                   label: str | None = None, selection: str = "eq1") -> CalibrationRun:
     """Fit a site's cuts and validate the fit on every cut.
 
     Parameters
@@ -104,7 +106,7 @@ def calibrate_site(site_file: str | Path, *, db: str | None = None,
     energy:
         The energy source (default: the analytic exit energy of the reference machine).
     appearance:
-        ``cubic``, ``t10`` or ``t10e``.
+        ``cubic``, ``t10``, ``t10e`` or ``vsi``.
     prior, prior_strength:
         Fit with the prior of the site's rock type (MAP), its precision scaled by
         ``prior_strength``; ``prior=False``: plain least squares.
@@ -114,6 +116,8 @@ def calibrate_site(site_file: str | Path, *, db: str | None = None,
         Fit even when a product is coarser than its feed (:mod:`vsikit.jobs.cut_roles`).
     label:
         How errors name the site file (default its path).
+    selection:
+        ``eq1`` (thesis Eq. 1) or ``lognormal`` (a log-normal strength per size).
     """
     from vsikit.calibration import Calibrator, load_site, validate
     from vsikit.calibration.prior import site_prior
@@ -126,12 +130,12 @@ def calibrate_site(site_file: str | Path, *, db: str | None = None,
                            energy_source=source) if prior else None
     kw: dict[str, Any] = {"vary": list(vary)} if vary else {}
     cal = Calibrator(seed=use_seed, energy_source=source, prior=the_prior,
-                     appearance=appearance, **kw)
+                     appearance=appearance, selection=selection, **kw)
     speeds = train_tip_speeds_m_s or site.train_tip_speeds_m_s
     val = validate(site.cuts, speeds, cal,
                    extrapolate_tip_speeds_m_s or site.extrapolate_tip_speeds_m_s)
     return CalibrationRun(site, label or str(site_file), val, source, use_seed, appearance,
-                          coarser)
+                          coarser, selection)
 
 
 def save_refusal(result: Mapping[str, Any], force: bool = False) -> InputError | None:

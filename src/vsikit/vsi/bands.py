@@ -49,7 +49,9 @@ BAND_METHOD = ("Monte Carlo over the Laplace posterior of the calibrated paramet
 
 #: Progeny and surface-breakage fields a calibration may draw, with the range that keeps a
 #: drawn value valid (a draw outside is clipped to it).
-_MODEL_FIELDS = {"t10_max": (1e-6, 1.0 - 1e-6), "t10_rate_t_kwh": (1e-9, np.inf),
+_MODEL_FIELDS = {"e50_kj_kg": (1e-9, 1e4), "strength_sd": (1e-6, 5.0),
+                 "strength_size_exp": (-3.0 + 1e-9, 3.0),
+                 "t10_max": (1e-6, 1.0 - 1e-6), "t10_rate_t_kwh": (1e-9, np.inf),
                  "fine_slope": (1e-9, np.inf), "surface_rate_kg_kj": (0.0, np.inf),
                  "surface_size_ratio": (1e-9, 1.0), "surface_slope": (1e-9, np.inf)}
 
