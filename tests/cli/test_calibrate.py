@@ -214,3 +214,17 @@ def test_saved_rock_predicts_with_bands_and_warns_outside_its_top_size(tmp_path:
     assert lo < out["P50_mm"] < hi
     # the site's cuts reach about 11 mm; the 0/16 feed is coarser
     assert [w["code"] for w in out["warnings"]] == ["outside-calibrated-top-size"]
+
+
+def test_calibrate_with_the_lognormal_strength_names_it_in_json(tmp_path, monkeypatch):
+    monkeypatch.setenv("VSIKIT_DB", str(tmp_path / "m.sqlite"))
+    site = str(SITE)
+    r = CliRunner().invoke(app, ["calibrate", site, "--selection", "lognormal", "--json"])
+    assert r.exit_code == 0, r.output
+    out = json.loads(r.stdout)
+    assert out["selection"] == "lognormal" and set(out["params"]["strength"]) == {
+        "e50_kj_kg", "strength_sd", "strength_size_exp"}
+    assert {"e50_kj_kg", "strength_sd", "strength_size_exp"} <= set(out["varied"])
+    assert "f_mat" not in out["varied"]
+    bad = CliRunner().invoke(app, ["calibrate", site, "--selection", "weibull"])
+    assert bad.exit_code == 2 and "selection" in bad.output and "lognormal" in bad.output

@@ -84,3 +84,27 @@ def test_semicolons_quotes_and_defaults(tmp_path):
     a, b = read_rocks_csv(path)
     assert (a.name, a.f_mat, a.provenance, a.notes) == ("A", 1.0, "calibrated", "x")
     assert b.notes == "two\nlines"
+
+
+def test_a_lognormal_rock_round_trips_through_csv(db_url, new_db, tmp_path):
+    from vsikit.materials import RockRecord
+
+    strength = {"e50_kj_kg": 3.2, "strength_sd": 0.55, "strength_size_exp": 0.7}
+    out = tmp_path / "rocks.csv"
+    with MaterialDatabase.open(db_url) as db:
+        db.add(RockRecord(name="Log-normal granite", rock_type="granite", f_mat=1.0,
+                          e0_min=15.0, alpha=0.9, strength=strength))
+        write_rocks_csv([db.get("Log-normal granite")], out)
+    assert '"{""e50_kj_kg"": 3.2' in out.read_text("utf-8")
+    with MaterialDatabase.open(new_db(), seed=False) as other:
+        import_rocks_csv(other, out)
+        back = other.get("Log-normal granite")
+    assert dict(back.strength) == strength
+    assert back.params.selection == "lognormal" and back.params.strength_size_exp == 0.7
+    # a bad strength cell names the field
+    bad = tmp_path / "bad.csv"
+    bad.write_text('name,rock_type,f_mat,e0_min,alpha,strength\n'
+                   'X,granite,1,15,0.9,"{""e50_kj_kg"": 3, ""strength_sd"": 0}"\n', "utf-8")
+    with pytest.raises(InputError) as info:
+        read_rocks_csv(bad)
+    assert info.value.field == "strength" and info.value.row == 2
