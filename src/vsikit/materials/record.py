@@ -54,6 +54,16 @@ def _check_text(rec: RockRecord) -> None:
                              "the text", field=key)
 
 
+def _json_object(value: Any, field: str) -> Any:
+    """``value`` as given, or the object a JSON text holds (as a stored column is)."""
+    if not isinstance(value, str):
+        return value
+    try:
+        return json.loads(value)
+    except ValueError:
+        raise InputError("must be a JSON object", field=field) from None
+
+
 @dataclass(frozen=True, kw_only=True)
 class RockRecord:
     """A rock's breakage parameters with where, when and how they were obtained.
@@ -211,20 +221,10 @@ estimated, got 'guessed'
         model, pairs = check_progeny(self.progeny_model, dict(self.progeny_params or ()))
         object.__setattr__(self, "progeny_model", model)
         object.__setattr__(self, "progeny_params", pairs)
-        surface = self.surface
-        if isinstance(surface, str):
-            try:
-                surface = json.loads(surface)
-            except ValueError:
-                raise InputError("must be a JSON object", field="surface") from None
-        object.__setattr__(self, "surface", check_surface(surface))
-        strength = self.strength
-        if isinstance(strength, str):
-            try:
-                strength = json.loads(strength)
-            except ValueError:
-                raise InputError("must be a JSON object", field="strength") from None
-        object.__setattr__(self, "strength", check_strength(strength))
+        object.__setattr__(self, "surface", check_surface(_json_object(self.surface,
+                                                                       "surface")))
+        object.__setattr__(self, "strength", check_strength(_json_object(self.strength,
+                                                                         "strength")))
         object.__setattr__(self, "param_sources",
                            check_sources(dict(self.param_sources or ())))
         if isinstance(self.uncertainty, dict):
