@@ -102,3 +102,23 @@ def test_the_fit_check_passes_a_right_model_and_flags_a_misfit() -> None:
                         TOLERANCE_TPH_PCT, TOLERANCE_PASSING_PCT)
         assert not check["consistent"], (wrong, check)
         assert max(check["max_tph_dev_sd"], check["max_passing_dev_sd"]) > 1.5 * CONSISTENT_SD
+
+
+def test_vsi_with_a_lognormal_strength_gets_its_e50_fitted(tmp_path: Path) -> None:
+    from vsikit.survey import ErrorModel
+
+    text = (PLANTS / "vsi_sand_plant.toml").read_text(encoding="utf-8")
+    text = text.replace('"../feeds/', f'"{(PLANTS.parent / "feeds").as_posix()}/')
+    text = text.replace("surface_slope = 0.5\n", 'surface_slope = 0.5\nselection = "lognormal"\n'
+                        "e50_kj_kg = 3.0\nstrength_sd = 0.6\nstrength_size_exp = 0.8\n", 1)
+    (tmp_path / "plant.toml").write_text(text, encoding="utf-8")
+    plant = load_flowsheet(tmp_path / "plant.toml")
+    assert plant.units["vsi"].crusher.rock.selection == "lognormal"
+    tiny = ErrorModel(flow_rel_pct=0.01, psd_abs_pct=0.001, psd_rel_pct=0.01)
+    truth = {**SAND_TRUTH, "vsi.e50_kj_kg": 3.6}
+    truth.pop("vsi.e0_min", None)
+    sv, _ = synthetic_survey(plant, EXAMPLE_PLAN, seed=2, errors=tiny, truth_settings=truth)
+    f = fit_vsi(reconcile(sv), "vsi")
+    assert set(f.values) == {"e50_kj_kg"}
+    assert f.values["e50_kj_kg"] == pytest.approx(3.6, rel=0.01)
+    assert "e50_kj_kg is fitted" in f.messages[0]

@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import csv
+from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 from importlib import resources
+from typing import Any
 
 import numpy as np
 
@@ -41,6 +43,25 @@ MODEL_FIELDS: tuple[str, ...] = tuple(VSI_DEFAULTS)
 MODEL_NUMBERS: tuple[str, ...] = tuple(k for k in MODEL_FIELDS if k not in MODEL_CHOICES)
 #: The log-normal strength's parameters (RockParameters fields).
 STRENGTH_FIELDS = ("e50_kj_kg", "strength_sd", "strength_size_exp")
+
+
+def check_strength_keys(table: Mapping[str, Any], *, file: str | None = None,
+                        prefix: str = "") -> None:
+    """Refuse a table (a plant's VSI unit, a case's ``[rock]``) that gives the log-normal
+    strength's values but no ``selection``: Eq. 1 would select and they would be ignored
+    (a table that names ``selection = "eq1"`` keeps them as the unused values they are).
+
+    >>> check_strength_keys({"e50_kj_kg": 3.0}, prefix="vsi.")
+    Traceback (most recent call last):
+    ...
+    vsikit.errors.InputError: field 'vsi.selection': e50_kj_kg apply only with \
+selection = "lognormal"; give the selection model
+    >>> check_strength_keys({"e50_kj_kg": 3.0, "selection": "eq1"})  # said so: kept
+    """
+    given = [k for k in STRENGTH_FIELDS if k in table]
+    if given and "selection" not in table:
+        raise InputError(f"{', '.join(given)} apply only with selection = \"lognormal\"; "
+                         "give the selection model", file=file, field=f"{prefix}selection")
 
 
 @dataclass(frozen=True)

@@ -138,11 +138,11 @@ def eq1_strength(f_mat: float, e0_min: float, alpha: float, x_ref: float = X_REF
     rock's units) and the local size exponent ``-d ln E50 / d ln x`` there.
 
     ``E50(x) = E0_min x^(-alpha) + ln 2 / (f_mat x)``, so ``phi`` lies between ``alpha``
-    and 1 (Källered: 0.851). What a log-normal rock's prior takes from Eq. 1 rocks.
+    and 1 (Källered: 0.853). What a log-normal rock's prior takes from Eq. 1 rocks.
 
     >>> e50, phi = eq1_strength(1.36, 15.45, 0.85)
     >>> round(e50, 4), round(phi, 3)
-    (2.2333, 0.851)
+    (2.2333, 0.853)
     """
     e50, scale, _ = to_e50(f_mat, e0_min, alpha, x_ref)
     threshold = e0_min * x_ref ** (-alpha)

@@ -193,6 +193,8 @@ class Calibrator:
             s = self.start
             out = {"f_mat": s.f_mat, "e0_min": s.e0_min, "alpha": s.alpha}
             out.update({f"beta{i + 1}": b for i, b in enumerate(s.beta)})
+            if s.selection == "lognormal":
+                out.update({k: getattr(s, k) for k in STRENGTH_NAMES})
             return out
         return {k: float(v) for k, v in self.start.items()}
 
@@ -362,7 +364,8 @@ class Calibrator:
             sieves_mm=prob.grid.sieves.copy(), z=np.asarray(z, dtype=float).copy(),
             cov_z=np.asarray(cov_z), residual_sd_pct=float(np.sqrt(s2)) if np.isfinite(s2)
             else float("nan"), at_bound=diag[1], poorly_determined=diag[2],
-            sensitivity_pct=sensitivity, prior=self.prior.describe() if self.prior else "none",
+            sensitivity_pct=sensitivity,
+            prior=self.prior.describe(self.selection) if self.prior else "none",
             determination=det, directions=tuple(directions), derived=tuple(derived),
             sources=dict(self.params_.param_sources))
         self.space_, self._problem = prob.space, prob

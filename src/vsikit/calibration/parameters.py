@@ -119,7 +119,8 @@ def default_vary(names: Sequence[str], selection: str) -> tuple[str, ...]:
 
 
 def check_selection(selection: str) -> str:
-    """The selection model's key, or an error naming the choices."""
+    """The selection model's key (any case), or an error naming the choices."""
+    selection = str(selection).strip().lower()
     if selection not in SELECTION_MODEL_NAMES:
         raise InputError(f"unknown selection model {selection!r}; use "
                          f"{', '.join(SELECTION_MODEL_NAMES)}", field="selection")

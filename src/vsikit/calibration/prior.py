@@ -170,8 +170,16 @@ class Prior:
         """Diagonal prior precision ``(strength / tau)^2`` of the varied ``names``."""
         return np.array([(self.strength / self.sd[n]) ** 2 for n in names])
 
-    def describe(self) -> str:
-        """One line: where the prior comes from and its widths."""
+    def describe(self, selection: str = "eq1") -> str:
+        """One line: where the prior comes from and its widths (of the log-normal
+        strength's parameters with ``selection="lognormal"``)."""
+        if selection == "lognormal":
+            m, sd = self.mean, self.sd
+            return (f"prior from {self.label} (strength {self.strength:g}): E50 of 10 mm x/÷ "
+                    f"{np.exp(sd['e50_kj_kg']):.2f} around {np.exp(m['e50_kj_kg']):.3g} kJ/kg, "
+                    f"strength spread x/÷ {np.exp(sd['strength_sd']):.2f} around "
+                    f"{np.exp(m['strength_sd']):.3g}, size exponent "
+                    f"{m['strength_size_exp']:.3f} +/- {sd['strength_size_exp']:.3f}")
         return (f"prior from {self.label} (strength {self.strength:g}): f_mat x/÷ "
                 f"{np.exp(self.sd['f_mat']):.2f} around {np.exp(self.mean['f_mat']):.3g}, "
                 f"E0_min x/÷ {np.exp(self.sd['e0_min']):.2f} around "
@@ -199,22 +207,36 @@ def strength_prior(rocks: Sequence[RockParameters], every_rock: Sequence[RockPar
     (:func:`~vsikit.breakage.strength.eq1_strength`); SD their spread times
     ``sqrt(1 + 1/n)``, at least :data:`STRENGTH_MIN_SD` (Eq. 1 rocks read this way are
     an approximation). The spread of strengths ``sigma`` comes from log-normal rocks only
-    (Eq. 1 has none); without one it is :data:`STRENGTH_SD_PRIOR`, a weak prior.
+    (Eq. 1 has none); with fewer than three it is :data:`STRENGTH_SD_PRIOR`, a weak prior.
+    As for Eq. 1's parameters, a value labelled ``prior`` or ``held`` is no evidence (an
+    Eq. 1 rock counts when none of its three values is).
     """
-    centre = [r for r in (rocks or every_rock)
-              if r.selection == "lognormal" or _evidence([r], "e0_min")] or list(every_rock)
-    v = np.array([_strength_values(r) for r in centre])
-    every = np.array([_strength_values(r) for r in every_rock])
-    inflate = float(np.sqrt(1.0 + 1.0 / len(centre)))
     out: dict[str, tuple[float, float]] = {}
-    for k, name in ((0, "e50_kj_kg"), (2, "strength_size_exp")):
-        spread = v[:, k] if len(centre) >= 3 else every[:, k]
+    for k, name in enumerate(STRENGTH_MIN_SD):
+        def counts(r: RockParameters, name: str = name) -> bool:
+            if r.selection == "lognormal":
+                return bool(_evidence([r], name))
+            return all(_evidence([r], n) for n in ("f_mat", "e0_min", "alpha"))
+
+        def values(rs: Sequence[RockParameters], k: int = k) -> NDArray[np.float64]:
+            v = np.array([_strength_values(r)[k] for r in rs], dtype=float)
+            return v[np.isfinite(v)]
+
+        centre = values([r for r in rocks if counts(r)])
+        every = values([r for r in every_rock if counts(r)])
+        if centre.size == 0:
+            centre = every
+        if name == "strength_sd" and centre.size < 3:
+            out[name] = STRENGTH_SD_PRIOR
+            continue
+        if centre.size == 0:  # no evidence at all: Table 3's rows
+            from vsikit.breakage.params import thesis_table3
+
+            centre = every = values([r.params for r in thesis_table3() if not r.flags])
+        spread = centre if centre.size >= 3 else every
         s = float(np.std(spread, ddof=1)) if spread.size > 1 else 0.0
-        out[name] = (float(np.median(v[:, k])), max(s * inflate, STRENGTH_MIN_SD[name]))
-    sigmas = v[np.isfinite(v[:, 1]), 1]
-    out["strength_sd"] = (float(np.median(sigmas)), max(float(np.std(sigmas, ddof=1)) * inflate,
-                                                         STRENGTH_MIN_SD["strength_sd"])) \
-        if sigmas.size >= 3 else STRENGTH_SD_PRIOR
+        inflate = float(np.sqrt(1.0 + 1.0 / centre.size))
+        out[name] = (float(np.median(centre)), max(s * inflate, STRENGTH_MIN_SD[name]))
     return out
 
 

@@ -160,10 +160,12 @@ def _format(o: dict[str, Any]) -> str:
                      f"{_pct(d['relative_stderr']):>8} {_num(d['shrinkage']):>13}  "
                      f"{p.get('param_sources', {}).get(k, d['source'])}")  # as stored
     lines.append("  beta    " + ", ".join(f"{b:.4g}" for b in p["beta"]))
-    if o.get("derived"):
+    cut_dirs = [d for d in o.get("directions", ()) if d["source"] == "cuts"]
+    if o.get("derived") or cut_dirs:
         lines.append("what the cuts fix (90 % interval, posterior/prior SD):")
         lines += [f"  {q['name']}: {q['value']:.4g} ({q['interval_90'][0]:.4g} - "
-                  f"{q['interval_90'][1]:.4g}, {_num(q['shrinkage'])})" for q in o["derived"]]
+                  f"{q['interval_90'][1]:.4g}, {_num(q['shrinkage'])})"
+                  for q in o.get("derived", ())]
         lines += [f"  {d['combination']} (fitted space): SD {d['sd']:.3g}, "
                   f"posterior/prior SD {d['shrinkage']:.2f}"
                   for d in o["directions"] if d["source"] == "cuts"]

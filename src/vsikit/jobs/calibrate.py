@@ -135,7 +135,7 @@ def calibrate_site(site_file: str | Path, *, db: str | None = None,
     val = validate(site.cuts, speeds, cal,
                    extrapolate_tip_speeds_m_s or site.extrapolate_tip_speeds_m_s)
     return CalibrationRun(site, label or str(site_file), val, source, use_seed, appearance,
-                          coarser, selection)
+                          coarser, cal.selection)
 
 
 def save_refusal(result: Mapping[str, Any], force: bool = False) -> InputError | None:

@@ -128,7 +128,7 @@ def check_strength(strength: Mapping[str, Any] | None) -> Pairs:
         RockParameters(0.0, 0.0, 0.0, selection="lognormal", e50_kj_kg=v["e50_kj_kg"],
                        strength_sd=v["strength_sd"], strength_size_exp=v["strength_size_exp"])
     except InputError as exc:
-        raise InputError(exc.message, field="strength") from None
+        raise InputError(f"{exc.field}: {exc.message}", field="strength") from None
     return pairs
 
 

@@ -38,7 +38,13 @@ from pathlib import Path
 from typing import Any
 
 from vsikit import bounds
-from vsikit.breakage.params import DEFAULT_BETA, MODEL_CHOICES, MODEL_FIELDS, RockParameters
+from vsikit.breakage.params import (
+    DEFAULT_BETA,
+    MODEL_CHOICES,
+    MODEL_FIELDS,
+    RockParameters,
+    check_strength_keys,
+)
 from vsikit.errors import InputError, referenced_file
 from vsikit.optimize.spec import check_keys
 from vsikit.psd.distribution import PSD
@@ -110,6 +116,11 @@ def _rock(table: dict[str, Any], base: Path, file: str, seed: int,
     :func:`vsikit.materials.use.stored_rock`: in the default convention, checked against
     the case's energy source) with explicit keys overriding its values, or the keys."""
     allow = table.get("allow_energy_mismatch", False)
+    check_strength_keys(table, file=file)
+    if "site" in table and "selection" in table:
+        raise InputError("[rock] site = ... is calibrated with Eq. 1 here; for another "
+                         "selection model calibrate it (vsikit calibrate --selection ... "
+                         "--save) and give material = NAME", file=file, field="selection")
     if "site" in table:
         from vsikit.materials.use import rock_for_use
 
@@ -126,6 +137,8 @@ def _rock(table: dict[str, Any], base: Path, file: str, seed: int,
                  "beta": tuple(stored.beta), **{k: getattr(stored, k) for k in MODEL_FIELDS},
                  **table}
     beta = table.get("beta", DEFAULT_BETA)
+    if str(table.get("selection", "")).strip().lower() == "lognormal":
+        table = {"f_mat": 0.0, "e0_min": 0.0, "alpha": 0.0, **table}  # Eq. 1's: unused
     try:
         return RockParameters(
             f_mat=_get(table, "f_mat", file, "rock", required=True),

@@ -232,9 +232,15 @@ def _unit_from_table(name: str, table: dict[str, Any], base: Path, file: str | N
     allow = params.pop("allow_energy_mismatch", False) if kind == "vsi" else False
     if kind == "vsi" and "material" in params:  # a name or an id, as text
         text_value(params["material"], file=file, field=f"{name}.material")
+    if kind == "vsi":
+        from vsikit.breakage.params import check_strength_keys
+
+        check_strength_keys(params, file=file, prefix=f"{name}.")
     if kind == "vsi" and "material" in params and any(k not in params for k in rock_keys):
         looked_up = _material_params(name, params, allow, file, db)
         params.update({k: v for k, v in looked_up.items() if k not in params})
+    if kind == "vsi" and str(params.get("selection", "")).strip().lower() == "lognormal":
+        params.update({k: 0.0 for k in rock_keys if k not in params})  # Eq. 1's: unused
     if kind == "vsi" and "beta" in params:
         params["beta"] = tuple(float(b) for b in params["beta"])
         if len(params["beta"]) == 4:

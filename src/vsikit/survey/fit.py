@@ -111,7 +111,9 @@ class SurveyFit:
 def fit_vsi(rec: Reconciliation, name: str, seed: int = 0, fit_f_mat: bool = False
             ) -> UnitFit:
     """Fit a VSI's E0_min (and with ``fit_f_mat`` its f_mat) to its reconciled feed and
-    product, one belt cut for :class:`~vsikit.calibration.Calibrator`."""
+    product, one belt cut for :class:`~vsikit.calibration.Calibrator`; a VSI that selects
+    by a log-normal strength gets its ``e50_kj_kg`` fitted instead (and ``strength_sd``
+    with ``fit_f_mat``)."""
     check_grid(rec)
     unit = rec.survey.flowsheet.units[name]
     assert isinstance(unit, VSIUnit)
@@ -124,13 +126,17 @@ def fit_vsi(rec: Reconciliation, name: str, seed: int = 0, fit_f_mat: bool = Fal
                   PSD.from_mass(grid, np.maximum(prod_m, 0.0)),
                   label="survey", feed_rate_tph=float(feed_m.sum()))
     crusher = unit.crusher
-    names: tuple[str, ...] = ("f_mat", "e0_min") if fit_f_mat else ("e0_min",)
+    lognormal = crusher.rock.selection == "lognormal"
+    level, spread = ("e50_kj_kg", "strength_sd") if lognormal else ("e0_min", "f_mat")
+    names: tuple[str, ...] = (spread, level) if fit_f_mat else (level,)
     cal = Calibrator(vary=names, start=crusher.rock, energy_source=crusher.energy_source,
-                     impacts=unit.impacts, seed=seed).fit([cut])
+                     impacts=unit.impacts, seed=seed,
+                     selection=crusher.rock.selection).fit([cut])
     notes = list(cal.result_.messages)
     if not fit_f_mat:
-        notes.insert(0, "one survey is one tip speed: f_mat is held at the plant file's "
-                     f"{crusher.rock.f_mat:g} and E0_min is fitted (fit_f_mat fits both)")
+        notes.insert(0, f"one survey is one tip speed: {spread} is held at the plant file's "
+                     f"{getattr(crusher.rock, spread):g} and {level} is fitted (fit_f_mat "
+                     "fits both)")
     # the calibrator's multi-start finds the minimum; the survey-weighted refit gives
     # standard errors that carry the reconciliation's (correlated) errors
     x0 = [float(getattr(cal.params_, k)) for k in names]
@@ -138,8 +144,8 @@ def fit_vsi(rec: Reconciliation, name: str, seed: int = 0, fit_f_mat: bool = Fal
     hi = [DEFAULT_BOUNDS[k][1] for k in names]
 
     def build(x: np.ndarray) -> VSIUnit:
-        v = dict(zip(names, map(float, x), strict=True))
-        return dataclasses.replace(unit, f_mat=v.get("f_mat", unit.f_mat), e0_min=v["e0_min"])
+        changes: dict[str, Any] = dict(zip(names, map(float, x), strict=True))
+        return dataclasses.replace(unit, **changes)
 
     x, se, rms = fit_model(rec, unit, x0, (lo, hi), ("product",), build)
     values = dict(zip(names, map(float, x), strict=True))
