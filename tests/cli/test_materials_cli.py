@@ -81,3 +81,18 @@ def test_unusable_database_is_a_clean_error(tmp_path):
     garbage.write_bytes(b"not sqlite" * 200)
     r = run("materials", "list", "--db", garbage)
     assert r.exit_code == 2 and "garbage.sqlite" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_list_shows_a_lognormal_rock_by_its_strength(db_url):
+    from vsikit.materials import MaterialDatabase, RockRecord
+
+    with MaterialDatabase.open(db_url) as db:
+        db.add(RockRecord(name="Log-normal granite", rock_type="granite", f_mat=1.45,
+                          e0_min=18.6, alpha=0.91, strength={
+                              "e50_kj_kg": 3.1, "strength_sd": 0.5,
+                              "strength_size_exp": 0.8}))
+    r = run("materials", "list")
+    assert r.exit_code == 0, r.stderr
+    line = next(ln for ln in r.stdout.splitlines() if "Log-normal granite" in ln)
+    assert "log-normal strength: E50 3.1 kJ/kg at 10 mm, sigma 0.5" in line
+    assert "1.45" not in line and "18.6" not in line  # Eq. 1's unused values are not shown

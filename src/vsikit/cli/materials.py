@@ -89,10 +89,16 @@ def _table(records: list[RockRecord]) -> str:
              f"{'flags':<10} energy source"]
     for r in records:
         name, rock_type = names[id(r)]
+        st = dict(r.strength)
+        eq1 = f"{r.f_mat:6.3g} {r.e0_min:7.4g} {r.alpha:5.3g}" if not st else \
+            f"{'-':>6} {'-':>7} {'-':>5}"  # a log-normal rock: Eq. 1's values are unused
+        model = "" if not st else (f"; log-normal strength: E50 {st['e50_kj_kg']:.3g} kJ/kg "
+                                   f"at 10 mm, sigma {st['strength_sd']:.3g}, size exponent "
+                                   f"{st['strength_size_exp']:.3g}")
         lines.append(f"{r.id:>4}  {name:<{nw}} {rock_type:<{tw}} "
-                     f"{_fmt(r.top_size_mm):>6} {r.f_mat:6.3g} {r.e0_min:7.4g} {r.alpha:5.3g}  "
+                     f"{_fmt(r.top_size_mm):>6} {eq1}  "
                      f"{r.provenance:<10} {_fmt(r.fit_rms_pct, '.2f'):>5}  "
-                     f"{','.join(r.flags) or '-':<10} {one_line(r.energy_source)}")
+                     f"{','.join(r.flags) or '-':<10} {one_line(r.energy_source)}{model}")
     return "\n".join(lines)
 
 
