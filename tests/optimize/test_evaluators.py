@@ -126,14 +126,23 @@ def test_plant_capacity_is_a_limit_and_refused_values_are_infeasible():
 
 
 def test_plant_that_fails_to_converge_at_some_settings():
+    """From empty tears, low out1 shares need more than the 8 iterations allowed; the
+    search goes on past them. Warm starts (the default) close some of those loops from a
+    converged neighbour and find the same optimum."""
     fs = load_flowsheet(PLANT).with_settings({"solver.max_iterations": 8})
-    ev = PlantEvaluator(fs, "sand_0_4")
     spec = ProductSpec(envelope=(EnvelopeLimit(4.0, 90.0, 100.0),), min_rate_tph=85.0)
-    res = Optimizer("energy").run(ev, spec, [Variable("vsi.tip_speed_m_s", 45.0, 85.0),
-                                            Variable("recycle_split.fraction", 0.1, 0.9)])
-    assert res.n_failed > 10  # low out1 shares need more iterations than allowed
+    variables = [Variable("vsi.tip_speed_m_s", 45.0, 85.0),
+                 Variable("recycle_split.fraction", 0.1, 0.9)]
+    res = Optimizer("energy").run(PlantEvaluator(fs, "sand_0_4", warm_start=False), spec,
+                                  variables)
+    assert res.n_failed > 10
     assert res.feasible and res.best.converged
     assert res.best.settings["recycle_split.fraction"] >= 0.3
+    warm = Optimizer("energy").run(PlantEvaluator(fs, "sand_0_4"), spec, variables)
+    assert 0 < warm.n_failed < res.n_failed
+    assert warm.best.settings == pytest.approx(res.best.settings, rel=1e-3)
+    assert warm.best.metrics["kwh_per_t_product"] == pytest.approx(
+        res.best.metrics["kwh_per_t_product"], rel=1e-9)
 
 
 def test_plant_pareto_members_meet_spec_and_capacity_on_a_fresh_solve():

@@ -36,6 +36,25 @@ def test_wegstein_needs_fewer_iterations_and_agrees() -> None:
         assert stream.tph == pytest.approx(s.streams[name].tph, rel=1e-8, abs=1e-8)
 
 
+@pytest.mark.parametrize("path", [SAND_PLANT, HARD_ROCK_PLANT], ids=["sand", "hard_rock"])
+def test_warm_start_from_a_neighbour_agrees_in_fewer_iterations(path: object) -> None:
+    """Tears started from a converged solve at another setting close in fewer passes to
+    the cold answer (to the tolerances); a start that did not converge is not used."""
+    fs = load_flowsheet(path)  # type: ignore[arg-type]
+    vsi = next(n for n, u in fs.units.items() if u.type_name == "vsi")
+    here = fs.with_settings({f"{vsi}.tip_speed_m_s": 66.0})
+    near = solve(fs.with_settings({f"{vsi}.tip_speed_m_s": 65.0}))
+    cold, warm = solve(here), solve(here, start=near)
+    assert warm.converged and warm.iterations < cold.iterations
+    scale = cold.fresh_feed_tph
+    for name, stream in cold.streams.items():
+        diff = np.abs(warm.streams[name].stream.class_tph - stream.stream.class_tph)
+        assert float(np.max(diff)) <= 1e-9 * scale, name
+    failed = solve(fs.with_settings({"solver.max_iterations": 1}))
+    assert not failed.converged
+    assert solve(here, start=failed).iterations == cold.iterations
+
+
 def test_sand_plant_recycle_matches_an_independent_fixed_point() -> None:
     """x = r T1 A (f + x), solved directly with the core VSI and Plitt's formula."""
     fs = load_flowsheet(SAND_PLANT)

@@ -7,6 +7,11 @@ instead of an error, so the optimiser's search goes on. Machine limits are the u
 capacities: any load above its capacity (conveyor, screen, motor, rotor throughput)
 is a violated :class:`~vsikit.optimize.constraints.Limit` (every unit with a capacity is
 reported as a limit, with its load ratio).
+
+Each solve starts its tear streams from the converged solve at the nearest setting
+evaluated so far (a warm start, :func:`vsikit.plant.solve`'s ``start``): the optimiser's
+candidates lie close together, so their recycle loops close in fewer passes. The
+answers agree with cold starts to the solver's tolerances.
 """
 
 from __future__ import annotations
@@ -24,6 +29,9 @@ from vsikit.psd.grid import FILLER_SIZE_MM
 #: A solved plant whose relative mass-balance error exceeds this counts as not converged.
 MAX_MASS_BALANCE_ERROR = 1e-3
 
+#: Converged solves kept as warm starts (the most recent ones).
+WARM_STARTS = 32
+
 
 class PlantEvaluator:
     """Evaluate a plant flowsheet at named settings; the spec's product is one product unit.
@@ -36,10 +44,16 @@ class PlantEvaluator:
         Name of the product (stockpile) unit whose stream the spec judges; ``None`` when
         the plant has one product, else the first product unit whose name contains
         ``"sand"``.
+    warm_start:
+        Start each solve from the converged solve at the nearest setting evaluated so
+        far (a solve that then does not converge is repeated from empty tears); False:
+        every solve starts from empty tears.
     """
 
-    def __init__(self, flowsheet: Any, product: str | None = None, name: str = "") -> None:
+    def __init__(self, flowsheet: Any, product: str | None = None, name: str = "",
+                 warm_start: bool = True) -> None:
         self.flowsheet = flowsheet
+        self.warm_start = warm_start
         self.name = name or getattr(flowsheet, "name", "") or "plant"
         products = list(flowsheet.product_units)
         if product is None:
@@ -54,6 +68,7 @@ class PlantEvaluator:
             raise InputError(f"the plant has no product unit {product!r}; products: "
                              + ", ".join(products), field="product")
         self.product = product
+        self._solved: list[tuple[dict[str, float], Any]] = []
 
     @classmethod
     def from_file(cls, path: str | Path, product: str | None = None,
@@ -98,6 +113,19 @@ class PlantEvaluator:
                              + ", ".join(own), field=name)
         return full
 
+    def _nearest(self, settings: Mapping[str, float]) -> Any:
+        """The kept solve whose settings (the same names) lie nearest to ``settings``,
+        each setting's difference relative to its size; ``None`` when there is none."""
+        best, far = None, math.inf
+        for key, res in self._solved:
+            if key.keys() != settings.keys():
+                continue
+            d = sum(abs(key[k] - v) / max(abs(key[k]), abs(v), 1e-12)
+                    for k, v in settings.items())
+            if d < far:
+                best, far = res, d
+        return best
+
     def evaluate(self, settings: Mapping[str, float]) -> Outcome:
         """Solve the plant at ``settings``."""
         from vsikit.plant import solve
@@ -106,10 +134,16 @@ class PlantEvaluator:
             fs = self.flowsheet.with_settings(dict(settings))
         except InputError as exc:
             return Outcome(False, f"setting refused: {exc}")
+        key = {k: float(v) for k, v in settings.items()}
+        start = self._nearest(key) if self.warm_start else None
         try:
-            res = solve(fs)
+            res = solve(fs, start=start)
+            if start is not None and not res.converged:
+                res = solve(fs)  # a far neighbour is no better than empty tears
         except (VsikitError, ArithmeticError, ValueError) as exc:
             return Outcome(False, f"plant solve failed: {exc}")
+        if res.converged and self.warm_start:
+            self._solved = [*self._solved[1 - WARM_STARTS:], (key, res)]
         if not res.converged:
             return Outcome(False, f"plant did not converge: {res.message}",
                            warnings=tuple(res.warnings))
@@ -121,7 +155,7 @@ class PlantEvaluator:
         for s in res.products.values():
             if s.tph > 0:
                 output += s.tph
-                filler += s.tph * s.psd.percent_below(FILLER_SIZE_MM) / 100.0
+                filler += s.tph * s.stream.percent_below(FILLER_SIZE_MM) / 100.0
         power = float(sum(u.power_kw for u in res.units.values()))
         # every unit with a capacity is a limit (held or not), so reports show the margins
         loads = {n: u.load_ratio for n, u in res.units.items()

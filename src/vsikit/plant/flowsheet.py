@@ -326,10 +326,29 @@ class Flowsheet:
             except TypeError as exc:
                 raise InputError(f"bad value {value!r}: {exc}", file=self.source_file,
                                  field=str(key)) from None
+        changed = [n for n, u in units.items() if u is not self.units[n]]
+        same_ports = all(units[n].output_ports() == self.units[n].output_ports()
+                         for n in changed)
+        if same_ports and not any(hasattr(units[n], "feed_psd") for n in changed):
+            return self._with_parameters(units, solver)
         new = dataclasses.replace(self, units=units, solver=solver)
-        if "recycle" in self.__dict__ and all(
-                units[n].output_ports() == u.output_ports() for n, u in self.units.items()):
+        if same_ports and "recycle" in self.__dict__:
             new.__dict__["recycle"] = self.__dict__["recycle"]
+        return new
+
+    def _with_parameters(self, units: dict[str, Unit], solver: SolverOptions) -> Flowsheet:
+        """A copy with units whose parameters (not ports, not feeds) changed.
+
+        What :meth:`validate` checks is then unchanged: the ports and connections, the
+        paths to the products and the feeds' sizes (each changed unit validated its own
+        parameters when it was made). The copy keeps this flowsheet's links and recycle
+        structure (tear streams and calculation order), which depend on the ports alone,
+        so that an optimiser's thousand candidates do not search the graph again.
+        """
+        new = object.__new__(type(self))
+        new.__dict__.update(self.__dict__)
+        new.__dict__.update(units=units, solver=solver, layout=dict(self.layout),
+                            recycle=self.recycle)
         return new
 
     def with_units(self, *units: Unit) -> Flowsheet:

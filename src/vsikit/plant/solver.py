@@ -71,7 +71,8 @@ def _fresh_feed_tph(fs: Flowsheet) -> float:
     return total
 
 
-def solve(fs: Flowsheet, *, method: str | None = None) -> PlantResult:
+def solve(fs: Flowsheet, *, method: str | None = None,
+          start: PlantResult | None = None) -> PlantResult:
     """Solve the flowsheet's steady-state mass balance.
 
     Parameters
@@ -80,6 +81,11 @@ def solve(fs: Flowsheet, *, method: str | None = None) -> PlantResult:
         A validated flowsheet.
     method:
         ``"wegstein"`` or ``"substitution"``; default: the flowsheet's solver options.
+    start:
+        A converged result of the same plant at nearby settings: its tear streams are
+        the first estimate (a warm start; an optimiser's neighbouring candidates close
+        in fewer passes). The answer is the same to the solver's tolerances
+        (``fs.solver``); without it the tears start empty.
 
     Returns
     -------
@@ -108,7 +114,7 @@ def solve(fs: Flowsheet, *, method: str | None = None) -> PlantResult:
     fresh = _fresh_feed_tph(fs)
     scale = max(fresh, 1e-12)
     tears = list(rs.tears)
-    x = np.zeros((len(tears), n + 1))
+    x = _start(tears, n, start)
     x_prev: NDArray[np.float64] | None = None
     g_prev: NDArray[np.float64] | None = None
     stuck = np.zeros((len(tears), n), dtype=int)
@@ -178,6 +184,21 @@ def solve(fs: Flowsheet, *, method: str | None = None) -> PlantResult:
                    time.perf_counter() - t0, growing)
 
 
+def _start(tears: list[Connection], n: int, start: PlantResult | None) -> NDArray[np.float64]:
+    """The first estimate of the tear streams: ``start``'s (when it is a converged result
+    with the same tears on a grid of ``n`` classes) or zeros."""
+    x = np.zeros((len(tears), n + 1))
+    if start is None or not start.converged:
+        return x
+    for k, c in enumerate(tears):
+        sr = start.streams.get(c.stream_name)
+        if sr is None or sr.stream.class_tph.shape != (n,):
+            return np.zeros((len(tears), n + 1))
+        x[k, :n] = sr.stream.class_tph
+        x[k, n] = sr.stream.water_tph
+    return x
+
+
 def _psd_change(x: NDArray[np.float64], g: NDArray[np.float64], scale: float) -> float:
     qx = x.sum(axis=1, keepdims=True)
     qg = g.sum(axis=1, keepdims=True)
@@ -231,7 +252,7 @@ def _result(fs: Flowsheet, rs: RecycleStructure, ps: _Pass, converged: bool, mes
         u = fs.units[name]
         out = ps.outputs[name]
         report = getattr(u, "report", None)
-        if report is not None:  # end-of-solve checks (product specs, belt samples)
+        if report is not None:  # end-of-solve checks (product specs, belt samples, VSI model)
             extra = report(ps.feeds[name])
             out = UnitOutput(out.streams, out.power_kw, out.load_ratio,
                              {**out.info, **extra.info}, out.warnings + extra.warnings)

@@ -7,6 +7,7 @@ conserve mass exactly. Water (t/h) rides along for moisture bookkeeping.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -15,6 +16,7 @@ from numpy.typing import ArrayLike, NDArray
 from vsikit.errors import InputError
 from vsikit.psd.distribution import PSD
 from vsikit.psd.grid import SizeGrid
+from vsikit.psd.resample import fraction_below
 
 
 @dataclass(frozen=True, eq=False)
@@ -110,7 +112,17 @@ class Stream:
 
     def percent_below(self, size_mm: float) -> float:
         """Mass % below ``size_mm`` (NaN for an empty stream)."""
-        return self.psd().percent_below(size_mm) if self.tph > 0 else float("nan")
+        return float(self.percents_below((size_mm,))[0])
+
+    def percents_below(self, sizes_mm: Sequence[float]) -> list[float]:
+        """Mass % below each of ``sizes_mm`` (NaN for an empty stream): one passing curve
+        for them all, the arithmetic of :meth:`PSD.percent_below`."""
+        q = self.tph
+        if not q > 0:
+            return [float("nan")] * len(sizes_mm)
+        g = self.grid
+        passing = g.passing(self.class_tph / q)
+        return [100.0 * float(fraction_below(g.sieves, passing, x)) for x in sizes_mm]
 
     # ------------------------------------------------------------------ arithmetic
     def __add__(self, other: Stream) -> Stream:

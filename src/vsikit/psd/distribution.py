@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -12,6 +13,10 @@ from numpy.typing import ArrayLike, NDArray
 from vsikit.errors import InputError
 from vsikit.psd.grid import FILLER_SIZE_MM, SizeGrid, as_grid
 from vsikit.psd.resample import OversizeWarning, fraction_below, pxx_mm, resample_passing
+
+#: How far the class fractions' sum may lie from 1: numpy's ``isclose(total, 1)`` with
+#: ``atol=1e-9`` (and its default ``rtol=1e-5``), as plain float arithmetic.
+_SUM_TOLERANCE = 1e-9 + 1e-5
 
 
 @dataclass(frozen=True, eq=False)
@@ -42,17 +47,19 @@ class PSD:
     name: str = field(default="")
 
     def __post_init__(self) -> None:
-        f = np.asarray(self.fractions, dtype=float).copy()
+        f = np.array(self.fractions, dtype=float)  # a copy
         if f.shape != (self.grid.n_classes,):
             raise InputError(
                 f"expected {self.grid.n_classes} class fractions, got shape {f.shape}",
                 field="fractions")
-        if not np.all(np.isfinite(f)) or np.any(f < -1e-12):
+        total = float(f.sum())  # NaN or infinite when any fraction is
+        low = float(f.min())
+        if (not math.isfinite(total) and not np.all(np.isfinite(f))) or low < -1e-12:
             raise InputError("class fractions must be finite and non-negative", field="fractions")
-        total = f.sum()
-        if not np.isclose(total, 1.0, atol=1e-9):
+        if not abs(total - 1.0) <= _SUM_TOLERANCE:
             raise InputError(f"class fractions must sum to 1, got {total:.12g}", field="fractions")
-        f = np.clip(f, 0.0, None)
+        if low < 0.0:
+            f = np.clip(f, 0.0, None)
         f.flags.writeable = False
         object.__setattr__(self, "fractions", f)
         if self.mass_flow_tph is not None:

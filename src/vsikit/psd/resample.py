@@ -191,6 +191,8 @@ def pxx_mm(sieves_mm: ArrayLike, passing: ArrayLike, xx_pct: float) -> NDArray[n
     s = np.asarray(sieves_mm, dtype=float)
     P = np.asarray(passing, dtype=float)
     target = xx_pct / 100.0
+    if P.ndim == 1:
+        return _pxx_one(s, P, target)
     flat = P.reshape(-1, P.shape[-1])
     # first sieve index where passing >= target
     reached = flat >= target - 1e-12
@@ -208,6 +210,22 @@ def pxx_mm(sieves_mm: ArrayLike, passing: ArrayLike, xx_pct: float) -> NDArray[n
     res = np.where(k > 0, log_interp, s_hi * t)
     res = np.where(ok, res, np.nan)
     return res.reshape(P.shape[:-1]) if P.ndim > 1 else res.reshape(())
+
+
+def _pxx_one(s: NDArray[np.float64], P: NDArray[np.float64], target: float
+             ) -> NDArray[np.float64]:
+    """:func:`pxx_mm` of one curve: the same arithmetic on scalars (no batch arrays)."""
+    reached = P >= target - 1e-12
+    k = int(np.argmax(reached))
+    if not reached[k]:
+        return np.array(np.nan)
+    p_hi, s_hi = P[k], s[k]
+    p_lo, s_lo = (P[k - 1], s[k - 1]) if k > 0 else (0.0, 0.0)
+    t = min(max((target - p_lo) / (p_hi - p_lo), 0.0), 1.0) if p_hi > p_lo else 1.0
+    if k == 0:
+        return np.array(s_hi * t)
+    lo = np.log(s_lo) if s_lo > 0 else 0.0
+    return np.array(np.exp(lo * (1 - t) + np.log(s_hi) * t))
 
 
 def fraction_below(sieves_mm: ArrayLike, passing: ArrayLike, size_mm: float) -> NDArray[np.float64]:

@@ -183,16 +183,17 @@ class Product(Unit):
     def check(self, stream: Stream) -> list[dict[str, object]]:
         """One row per limit: sieve, limits, value and whether it is met."""
         rows: list[dict[str, object]] = []
-        for lim in self.spec:
-            v = stream.percent_below(lim.sieve_mm)
+        values = stream.percents_below([lim.sieve_mm for lim in self.spec])
+        q = stream.tph
+        for lim, v in zip(self.spec, values, strict=True):
             rows.append({"limit": f"passing {lim.sieve_mm:g} mm", "min": lim.min_pct,
                          "max": lim.max_pct, "value": v,
-                         "met": bool(stream.tph > 0 and lim.check(v))})
+                         "met": bool(q > 0 and lim.check(v))})
         if self.min_rate_tph is not None or self.max_rate_tph is not None:
             lo = self.min_rate_tph or 0.0
             hi = self.max_rate_tph if self.max_rate_tph is not None else float("inf")
-            rows.append({"limit": "rate t/h", "min": lo, "max": hi, "value": stream.tph,
-                         "met": bool(lo - 1e-9 <= stream.tph <= hi + 1e-9)})
+            rows.append({"limit": "rate t/h", "min": lo, "max": hi, "value": q,
+                         "met": bool(lo - 1e-9 <= q <= hi + 1e-9)})
         return rows
 
     def run(self, inputs: Mapping[str, Stream], grid: SizeGrid) -> UnitOutput:

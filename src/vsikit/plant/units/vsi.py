@@ -177,12 +177,19 @@ surface_slope:
             if power > self.max_motor_power_kw:
                 warn.append(f"VSI '{self.name}' draws {power:.0f} kW, above its motor rating "
                             f"{self.max_motor_power_kw:g} kW")
-        if q > 0:
-            feed_psd = PSD(grid, feed.fractions / feed.fractions.sum())
-            warn += [f"VSI '{self.name}': {w.message}" for w in model_warnings(vsi, feed_psd)]
         info: dict[str, float | str] = {"tip_speed_m_s": vsi.tip_speed_m_s,
                                         "rpm": 60.0 * vsi.tip_speed_m_s /
                                         (2.0 * np.pi * vsi.rotor_radius_m)}
         return UnitOutput({"product": prod}, power_kw=power,
                           load_ratio=max(loads) if loads else None, info=info,
                           warnings=tuple(warn))
+
+    def report(self, feed: Stream) -> UnitOutput:
+        """The model's warnings (saturation, feed above the calibrated sizes) for the final
+        feed: checked once per solve, not on every recycle pass."""
+        if feed.tph <= 0:
+            return UnitOutput({})
+        fractions = feed.fractions
+        psd = PSD(feed.grid, fractions / fractions.sum())
+        return UnitOutput({}, warnings=tuple(f"VSI '{self.name}': {w.message}"
+                                             for w in model_warnings(self.crusher, psd)))
