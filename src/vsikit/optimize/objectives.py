@@ -16,6 +16,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Any
 
 from vsikit.optimize.constraints import Limit
@@ -95,7 +96,7 @@ class Evaluation:
                 out[lim.name] = lim.excess
         return out
 
-    @property
+    @cached_property  # the optimiser ranks every evaluation again at each step
     def total_violation(self) -> float:
         """One number for "how far from feasible": pp of grading + % of rate + % over limits."""
         if not self.converged:
@@ -107,7 +108,7 @@ class Evaluation:
         total += 100.0 * sum(lim.excess for lim in self.outcome.limits)
         return float(total)
 
-    @property
+    @cached_property
     def feasible(self) -> bool:
         """Converged, inside the specification and within every machine limit."""
         return self.converged and self.total_violation <= 1e-9

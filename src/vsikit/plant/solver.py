@@ -37,24 +37,44 @@ class _Pass:
     feeds: dict[str, Stream]
 
 
-def _run_pass(fs: Flowsheet, rs: RecycleStructure, tear_values: Mapping[Connection, Stream]
-              ) -> _Pass:
+#: A unit's output and the total of its inlets, as one pass computed them.
+_Ran = tuple[UnitOutput, Stream]
+
+
+def _run_pass(fs: Flowsheet, rs: RecycleStructure, tear_values: Mapping[Connection, Stream],
+              fixed: Mapping[str, _Ran] | None = None) -> _Pass:
+    """Run every unit once in calculation order; units in ``fixed`` are not run again
+    (their output is reused)."""
     grid = fs.grid
     streams: dict[Connection, Stream] = {}
     outputs: dict[str, UnitOutput] = {}
     feeds: dict[str, Stream] = {}
-    inlets = {n: fs.inlets(n) for n in fs.units}
     for name in rs.order:
         unit = fs.units[name]
-        ins: dict[str, Stream] = {}
-        for c in inlets[name]:
-            ins[c.dst_port] = tear_values[c] if c in tear_values else streams[c]
-        out = unit.run(ins, grid)
-        outputs[name] = out
-        feeds[name] = unit.inlet_total(ins, grid)
+        ran = fixed.get(name) if fixed else None
+        if ran is None:
+            ins: dict[str, Stream] = {}
+            for c in fs.inlets(name):
+                ins[c.dst_port] = tear_values[c] if c in tear_values else streams[c]
+            ran = (unit.run(ins, grid), unit.inlet_total(ins, grid))
+        out = outputs[name] = ran[0]
+        feeds[name] = ran[1]
         for c in fs.outlets(name):
             streams[c] = out.streams[c.src_port]
     return _Pass(streams, outputs, feeds)
+
+
+def _beyond_tears(fs: Flowsheet, rs: RecycleStructure) -> set[str]:
+    """Units a tear stream reaches (downstream of one); the others see the same inlets
+    on every pass and, being pure functions of them, give the same outputs."""
+    reached: set[str] = set()
+    todo = [c.dst for c in rs.tears]
+    while todo:
+        name = todo.pop()
+        if name not in reached:
+            reached.add(name)
+            todo.extend(c.dst for c in fs.outlets(name))
+    return reached
 
 
 def _as_array(streams: list[Stream]) -> NDArray[np.float64]:
@@ -63,12 +83,14 @@ def _as_array(streams: list[Stream]) -> NDArray[np.float64]:
     return np.array([np.append(s.class_tph, s.water_tph) for s in streams])
 
 
-def _fresh_feed_tph(fs: Flowsheet) -> float:
-    total = 0.0
-    for n in fs.feed_units:
-        out = fs.units[n].run({}, fs.grid)
-        total += sum(s.tph for s in out.streams.values())
-    return total
+def _feed_outputs(fs: Flowsheet) -> dict[str, _Ran]:
+    """The feed units' outputs (they have no inlets)."""
+    return {n: (fs.units[n].run({}, fs.grid), fs.units[n].inlet_total({}, fs.grid))
+            for n in fs.feed_units}
+
+
+def _fresh_feed_tph(feeds: Mapping[str, _Ran]) -> float:
+    return sum((sum(s.tph for s in out.streams.values()) for out, _ in feeds.values()), 0.0)
 
 
 def solve(fs: Flowsheet, *, method: str | None = None,
@@ -111,7 +133,9 @@ def solve(fs: Flowsheet, *, method: str | None = None,
     rs = fs.recycle
     grid = fs.grid
     n = grid.n_classes
-    fresh = _fresh_feed_tph(fs)
+    fixed = _feed_outputs(fs)
+    fresh = _fresh_feed_tph(fixed)
+    beyond = _beyond_tears(fs, rs)
     scale = max(fresh, 1e-12)
     tears = list(rs.tears)
     x = _start(tears, n, start)
@@ -126,7 +150,9 @@ def solve(fs: Flowsheet, *, method: str | None = None,
     for it in range(1, opts.max_iterations + 1):
         tear_values = {c: Stream.trusted(grid, x[k, :n].copy(), x[k, n])
                        for k, c in enumerate(tears)}
-        ps = _run_pass(fs, rs, tear_values)
+        ps = _run_pass(fs, rs, tear_values, fixed)
+        if it == 1:
+            fixed.update((u, (ps.outputs[u], ps.feeds[u])) for u in rs.order if u not in beyond)
         if not tears:
             converged, message = True, "no recycle loops: solved in one pass"
             break
@@ -179,7 +205,7 @@ def solve(fs: Flowsheet, *, method: str | None = None,
                    f"'{growing.stream_name if growing else '-'}'")
     if not converged:
         ps = _run_pass(fs, rs, {c: Stream(grid, x[k, :n], x[k, n])
-                                for k, c in enumerate(tears)})
+                                for k, c in enumerate(tears)}, fixed)
     return _result(fs, rs, ps, converged, message, it, meth, fresh, residuals,
                    time.perf_counter() - t0, growing)
 
@@ -203,6 +229,8 @@ def _psd_change(x: NDArray[np.float64], g: NDArray[np.float64], scale: float) ->
     qx = x.sum(axis=1, keepdims=True)
     qg = g.sum(axis=1, keepdims=True)
     live = (qx[:, 0] > 1e-9 * scale) & (qg[:, 0] > 1e-9 * scale)
+    if live.all():  # the usual case: no selection needed
+        return float(np.max(np.abs(x / qx - g / qg)))
     if not np.any(live):
         return 0.0 if np.allclose(qx, qg, atol=1e-9 * scale) else 1.0
     return float(np.max(np.abs(x[live] / qx[live] - g[live] / qg[live])))
@@ -218,7 +246,8 @@ def _wegstein(x: NDArray[np.float64], gx: NDArray[np.float64], x_prev: NDArray[n
     with np.errstate(divide="ignore", invalid="ignore"):
         s = np.where(np.abs(dx) > 1e-14, dg / dx, 0.0)
         q = np.where(np.abs(s - 1.0) > 1e-12, s / (s - 1.0), q_min)
-    q = np.clip(np.nan_to_num(q, nan=0.0), q_min, q_max)
+    q[np.isnan(q)] = 0.0  # (infinite q is clipped to the bounds below)
+    q = np.clip(q, q_min, q_max)
     return q * x + (1.0 - q) * gx
 
 

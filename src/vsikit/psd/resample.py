@@ -241,5 +241,8 @@ def fraction_below(sieves_mm: ArrayLike, passing: ArrayLike, size_mm: float) -> 
     if size_mm <= s[0]:
         return P[..., 0] * max(size_mm, 0.0) / s[0]
     k = int(np.searchsorted(s, size_mm, side="right"))
-    t = (np.log(size_mm) - np.log(s[k - 1])) / (np.log(s[k]) - np.log(s[k - 1]))
+    log_lo = np.log(s[k - 1])
+    t = (np.log(size_mm) - log_lo) / (np.log(s[k]) - log_lo)
+    if P.ndim == 1:
+        return P[k - 1] * (1 - t) + P[k] * t  # type: ignore[no-any-return]
     return P[..., k - 1] * (1 - t) + P[..., k] * t

@@ -207,10 +207,11 @@ class Screen(Unit):
         info: dict[str, float | str] = {}
         warn: list[str] = []
         loads: list[float] = []
+        cum = grid.passing(feed.class_tph)  # t/h passing each sieve: the deck's feed
         for k in range(self.n_decks):
             t = parts[k]
             if self.area_m2 is not None:
-                load, cap = self.deck_load(feed, k)
+                load, cap = self._deck_load(feed, cum, k)
                 loads.append(load)
                 info[f"deck{k + 1}_capacity_tph"] = cap
                 info[f"deck{k + 1}_load"] = load
@@ -220,14 +221,13 @@ class Screen(Unit):
                                 f"mm) is overloaded: load {load:.2f} x capacity, "
                                 "efficiency lowered")
             over, feed_next = feed.partition(t)
-            under_share = fraction_below(grid.sieves, grid.passing(feed.class_tph),
-                                         self.apertures_mm[k])
-            passed = fraction_below(grid.sieves, grid.passing(feed_next.class_tph),
-                                    self.apertures_mm[k])
+            cum_next = grid.passing(feed_next.class_tph)
+            under_share = fraction_below(grid.sieves, cum, self.apertures_mm[k])
+            passed = fraction_below(grid.sieves, cum_next, self.apertures_mm[k])
             if under_share > 0:
                 info[f"deck{k + 1}_efficiency_pct"] = 100.0 * float(passed / under_share)
             out[ports[k]] = over
-            feed = feed_next
+            feed, cum = feed_next, cum_next
         out["under"] = feed
         area = self.area_m2 or 0.0
         return UnitOutput(out, power_kw=self.power_kw_per_m2 * area,
@@ -236,13 +236,18 @@ class Screen(Unit):
 
     def deck_load(self, deck_feed: Stream, k: int) -> tuple[float, float]:
         """(load ratio, capacity t/h of undersize) of deck ``k`` (0 = top) for its feed."""
+        return self._deck_load(deck_feed, deck_feed.grid.passing(deck_feed.class_tph), k)
+
+    def _deck_load(self, deck_feed: Stream, cum: NDArray[np.float64], k: int
+                   ) -> tuple[float, float]:
+        """:meth:`deck_load` with the feed's t/h passing each sieve (``cum``) given."""
         assert self.area_m2 is not None
         q = deck_feed.tph
         if q <= 0:
             return 0.0, float("inf")
         h = self.apertures_mm[k]
         g = deck_feed.grid
-        passing = g.passing(deck_feed.class_tph) / q
+        passing = cum / q
         under = float(fraction_below(g.sieves, passing, h))
         half = float(fraction_below(g.sieves, passing, h / 2.0))
         cap = (karra_basic_capacity(h) * karra_oversize_factor(1.0 - under)
