@@ -244,5 +244,5 @@ def fraction_below(sieves_mm: ArrayLike, passing: ArrayLike, size_mm: float) -> 
     log_lo = np.log(s[k - 1])
     t = (np.log(size_mm) - log_lo) / (np.log(s[k]) - log_lo)
     if P.ndim == 1:
-        return P[k - 1] * (1 - t) + P[k] * t  # type: ignore[no-any-return]
+        return P[k - 1] * (1 - t) + P[k] * t
     return P[..., k - 1] * (1 - t) + P[..., k] * t
