@@ -6,7 +6,8 @@ so that the load of a shared machine disturbs it as little as it can):
 1. the machine's achievable FLOP rate (a cache-resident 384 x 384 DGEMM);
 2. the product kernel alone (the selections given): the straightforward formula
    ``broken @ b.T + (p - broken)`` over the whole batch against
-   :func:`vsikit.breakage.kernel.apply_impacts` (cache-sized blocks), each as a share of
+   :func:`vsikit.breakage.kernel.apply_impacts` (for this batch one ``dgemm`` adding the
+   product into the feed-filled output; cache-sized blocks below 4096 rows), each as a share of
    the compute limit of a triangular matrix-vector product per PSD (``n (n + 1)`` flops
    at the DGEMM rate). Target: >= 20 %;
 3. ``VSICrusher.product_fractions`` with the default energy (the analytic source and the
@@ -130,7 +131,7 @@ def main() -> None:
     print(f"kernel, whole-batch temporaries: {t_plain * 1e9:7.2f} ns per PSD = "
           f"{100 * limit_s / t_plain:5.1f} % of the limit")
     share = limit_s / t_block
-    print(f"kernel, blocked (apply_impacts): {t_block * 1e9:7.2f} ns per PSD = "
+    print(f"kernel, apply_impacts          : {t_block * 1e9:7.2f} ns per PSD = "
           f"{100 * share:5.1f} % of the limit (target >= 20 %: "
           f"{'met' if share >= 0.2 else 'NOT met'}); max |difference| {err:.1e}")
 

@@ -9,17 +9,30 @@ temporary is allocated (fresh large arrays cost a page fault per 4 KiB on first 
 which made the straightforward formula memory- rather than compute-bound). Each product
 is written ``M^T S^T`` into the transposed view of the output, so that BLAS runs the long
 batch dimension through its kernel rather than 16-wide rows.
+
+A batch of at least :data:`BLAS_ROWS` rows goes through BLAS's ``dgemm`` with
+``beta = 1`` instead (scipy's wrapper, imported on first use: numpy's ``matmul`` always
+overwrites its output): the output is filled with the feed and the product is added to
+it in place, ``p'^T = M_f^T S^T + f``, so that neither a product buffer nor the pass
+adding the feed to it is needed (BLAS's own first pass over the output, which zeroes it
+for ``beta = 0``, now writes the feed). The sums agree with the blocked path's to
+rounding (a few 1e-17 on PSD fractions).
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 #: Rows per block: 2048 rows x 16 classes x 8 bytes = 256 KiB per operand (fits in L2).
 BLOCK_ROWS = 2048
+
+#: Batches of at least this many rows are one ``dgemm`` per impact with ``beta = 1``
+#: (fewer rows: the blocked numpy path, which needs no scipy import).
+BLAS_ROWS = 4096
 
 
 def apply_impacts(b: NDArray[np.float64], feed: ArrayLike,
@@ -47,6 +60,8 @@ def apply_impacts(b: NDArray[np.float64], feed: ArrayLike,
     """
     f = np.asarray(feed, dtype=float)
     m, n = selections[0].shape
+    if m >= BLAS_ROWS:
+        return _apply_in_place(b, f, selections)
     step = max(1, min(int(block_rows), m))
     M = b.T - np.eye(n)
     shared = f.ndim == 1
@@ -78,3 +93,37 @@ def _impact(s: NDArray[np.float64], p: NDArray[np.float64], MT: NDArray[np.float
     np.multiply(s, p, out=broken)
     np.matmul(MT, broken.T, out=gain.T)
     np.add(p, gain, out=out)
+
+
+def _apply_in_place(b: NDArray[np.float64], f: NDArray[np.float64],
+                    selections: Sequence[NDArray[np.float64]]) -> NDArray[np.float64]:
+    """:func:`apply_impacts` as one ``dgemm`` per impact adding to the output in place
+    (``beta = 1``): ``p'^T = (diag(f) M)^T S^T + f`` for a shared feed's first impact,
+    ``p'^T = M^T (S * p)^T + p^T`` for the others."""
+    from scipy.linalg.blas import dgemm  # lazy: the CLI's small batches never need it
+
+    m, n = selections[0].shape
+    M = b.T - np.eye(n)
+    # the feed on every row, the first term of the first impact (tile: a block copy, not
+    # numpy's 16-wide broadcasting loop, which takes twice as long)
+    out = np.tile(f, (m, 1)) if f.ndim == 1 else np.array(np.broadcast_to(f, (m, n)))
+    rest = selections
+    if f.ndim == 1:
+        _add_product(dgemm, np.asfortranarray((f[:, None] * M).T), selections[0], out)
+        rest = selections[1:]
+    if rest:
+        MT = np.asfortranarray(M.T)
+        broken = np.empty((m, n))
+        for s in rest:
+            np.multiply(s, out, out=broken)
+            _add_product(dgemm, MT, broken, out)
+    return out
+
+
+def _add_product(dgemm: Any, AT: NDArray[np.float64], x: NDArray[np.float64],
+                 out: NDArray[np.float64]) -> None:
+    """``out += x A`` for row-major ``x`` and ``out``: ``out^T += A^T x^T`` with ``AT`` the
+    column-major ``A^T``; both transposes are views, so BLAS writes into ``out``."""
+    res = dgemm(1.0, AT, x.T, beta=1.0, c=out.T, overwrite_c=True)
+    if not np.may_share_memory(res, out):  # the wrapper had to copy (an unusual layout)
+        out[...] = res.T
