@@ -68,7 +68,7 @@ class PlantEvaluator:
             raise InputError(f"the plant has no product unit {product!r}; products: "
                              + ", ".join(products), field="product")
         self.product = product
-        self._solved: list[tuple[dict[str, float], Any]] = []
+        self._solved: list[tuple[tuple[str, ...], tuple[float, ...], Any]] = []
 
     @classmethod
     def from_file(cls, path: str | Path, product: str | None = None,
@@ -116,12 +116,14 @@ class PlantEvaluator:
     def _nearest(self, settings: Mapping[str, float]) -> Any:
         """The kept solve whose settings (the same names) lie nearest to ``settings``,
         each setting's difference relative to its size; ``None`` when there is none."""
+        names, values = tuple(settings), tuple(settings.values())
         best, far = None, math.inf
-        for key, res in self._solved:
-            if key.keys() != settings.keys():
+        for kept_names, kept, res in self._solved:
+            if kept_names != names:
                 continue
-            d = sum(abs(key[k] - v) / max(abs(key[k]), abs(v), 1e-12)
-                    for k, v in settings.items())
+            d = 0.0
+            for a, v in zip(kept, values, strict=True):
+                d += abs(a - v) / max(abs(a), abs(v), 1e-12)
             if d < far:
                 best, far = res, d
         return best
@@ -143,7 +145,8 @@ class PlantEvaluator:
         except (VsikitError, ArithmeticError, ValueError) as exc:
             return Outcome(False, f"plant solve failed: {exc}")
         if res.converged and self.warm_start:
-            self._solved = [*self._solved[1 - WARM_STARTS:], (key, res)]
+            kept = (tuple(key), tuple(key.values()), res)
+            self._solved = [*self._solved[1 - WARM_STARTS:], kept]
         if not res.converged:
             return Outcome(False, f"plant did not converge: {res.message}",
                            warnings=tuple(res.warnings))
@@ -167,12 +170,13 @@ class PlantEvaluator:
             if getattr(u, "type_name", "") == "vsi":
                 out = [s for s in res.streams.values() if s.src.split(".")[0] == uname]
                 if out and out[0].tph > 0:
-                    extra.update({"vsi_P50_mm": out[0].psd.p50_mm,
-                                  "vsi_pct_below_4mm": out[0].psd.percent_below(4.0),
-                                  "vsi_filler_pct": out[0].psd.filler_pct})
+                    vsi_psd = out[0].psd
+                    extra.update({"vsi_P50_mm": vsi_psd.p50_mm,
+                                  "vsi_pct_below_4mm": vsi_psd.percent_below(4.0),
+                                  "vsi_filler_pct": vsi_psd.filler_pct})
                 break
         if prod.tph <= 0:
             return Outcome(False, f"product '{self.product}' receives nothing", power_kw=power)
-        psd = prod.psd.with_mass_flow(prod.tph).renamed(self.product)
+        psd = prod.stream.psd(self.product)  # the product's PSD and t/h, named for the spec
         return Outcome(True, res.message, psd, power, filler,
                        output if output > 0 else math.nan, limits, extra, tuple(res.warnings))

@@ -68,6 +68,7 @@ class Stream:
         The solver's hot path uses it; everything else should call the constructor.
         """
         obj = object.__new__(cls)
+        class_tph.flags.writeable = False  # (so the remembered total stays true)
         object.__setattr__(obj, "grid", grid)
         object.__setattr__(obj, "class_tph", class_tph)
         object.__setattr__(obj, "water_tph", float(water_tph))
@@ -89,8 +90,12 @@ class Stream:
     # ------------------------------------------------------------------ queries
     @property
     def tph(self) -> float:
-        """Total solids mass flow (t/h)."""
-        return float(self.class_tph.sum())
+        """Total solids mass flow (t/h); summed once (the class flows are read-only)."""
+        q: float | None = self.__dict__.get("_tph")
+        if q is None:
+            q = float(self.class_tph.sum())
+            object.__setattr__(self, "_tph", q)
+        return q
 
     @property
     def moisture_pct(self) -> float:
