@@ -16,6 +16,7 @@ from __future__ import annotations
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -277,12 +278,17 @@ def _result(fs: Flowsheet, rs: RecycleStructure, ps: _Pass, converged: bool, mes
     units: dict[str, UnitResult] = {}
     warnings: list[str] = []
     violations: dict[str, float] = {}
+    checks: dict[str, Any] = {}
     for name in fs.units:
         u = fs.units[name]
         out = ps.outputs[name]
         report = getattr(u, "report", None)
+        check = getattr(u, "check", None) if not u.output_ports() else None
+        if check is not None:  # a product's spec rows, for its report and the result
+            checks[name] = check(ps.feeds[name])
         if report is not None:  # end-of-solve checks (product specs, belt samples, VSI model)
-            extra = report(ps.feeds[name])
+            extra = report(ps.feeds[name]) if check is None else \
+                report(ps.feeds[name], rows=checks[name])
             out = UnitOutput(out.streams, out.power_kw, out.load_ratio,
                              {**out.info, **extra.info}, out.warnings + extra.warnings)
         q_out = sum(s.tph for s in out.streams.values())
@@ -296,7 +302,6 @@ def _result(fs: Flowsheet, rs: RecycleStructure, ps: _Pass, converged: bool, mes
         if out.load_ratio is not None and out.load_ratio > 1.0:
             violations[name] = out.load_ratio
     products = {}
-    checks = {}
     for name in fs.product_units:
         conns = fs.inlets(name)
         if len(conns) == 1:
@@ -305,10 +310,6 @@ def _result(fs: Flowsheet, rs: RecycleStructure, ps: _Pass, converged: bool, mes
             total = ps.feeds[name]
             products[name] = StreamResult(f"{name} (feed)", "+".join(str(c) for c in conns),
                                           f"{name}.feed", total)
-        prod_unit = fs.units[name]
-        check = getattr(prod_unit, "check", None)
-        if check is not None:
-            checks[name] = check(ps.feeds[name])
     out_tph = sum(p.tph for p in products.values())
     balance = abs(fresh - out_tph) / fresh if fresh > 0 else 0.0
     circ = {c.stream_name: 100.0 * ps.streams[c].tph / fresh if fresh > 0 else float("nan")

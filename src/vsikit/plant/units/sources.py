@@ -200,9 +200,10 @@ class Product(Unit):
         """A sink has no outlets; the specification is checked by :meth:`report`."""
         return UnitOutput({})
 
-    def report(self, feed: Stream) -> UnitOutput:
-        """The spec check of the final feed as a unit output (info and warnings)."""
-        rows = self.check(feed)
+    def report(self, feed: Stream, rows: list[dict[str, object]] | None = None) -> UnitOutput:
+        """The spec check of the final feed as a unit output (info and warnings); ``rows``:
+        :meth:`check`'s rows of ``feed`` when already made (the solver makes them once)."""
+        rows = self.check(feed) if rows is None else rows
         failed = [str(r["limit"]) for r in rows if not r["met"]]
         warn = (f"product '{self.name}' misses its specification: " + ", ".join(failed),) \
             if failed else ()
