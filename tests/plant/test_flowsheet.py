@@ -191,3 +191,25 @@ def test_unit_without_parameters_says_so() -> None:
         load_flowsheet(SAND_PLANT).with_settings({"vsi_feed.speed": 1.0})
     assert err.value.field == "vsi_feed.speed"
     assert "has no parameters" in err.value.message
+
+
+def test_parameter_settings_keep_the_checked_structure_and_port_changes_are_checked() -> None:
+    """A setting that keeps every unit's ports (an optimiser's candidate) reuses the tear
+    structure and solves as the same plant built and checked from scratch; one that
+    changes a unit's outlets is checked again, naming the port left unconnected."""
+    import dataclasses
+
+    from vsikit.plant import solve
+
+    fs = load_flowsheet(SAND_PLANT)
+    moved = fs.with_settings({"vsi.tip_speed_m_s": 66.0, "screen.aperture_mm": 4.5})
+    assert moved.recycle is fs.recycle
+    assert moved.units["vsi"].tip_speed_m_s == 66.0 and fs.units["vsi"].tip_speed_m_s == 70.0
+    rebuilt = dataclasses.replace(fs, units=dict(moved.units))  # validated from scratch
+    a, b = solve(moved), solve(rebuilt)
+    assert a.converged and a.iterations == b.iterations
+    for name, stream in a.streams.items():
+        assert stream.stream.class_tph.tolist() == b.streams[name].stream.class_tph.tolist()
+    with pytest.raises(InputError, match="goes nowhere") as err:
+        fs.with_settings({"screen.apertures_mm": [4.0, 2.0, 1.0]})
+    assert err.value.field == "screen.over3"

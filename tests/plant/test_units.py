@@ -203,3 +203,22 @@ def test_feed_rate_lowers_k1_and_fines_the_product() -> None:
     np.testing.assert_array_equal(plain.product_matrix(GRID, 100.0),
                                   plain.product_matrix(GRID, 400.0))
     assert not np.allclose(cone.product_matrix(GRID, 100.0), cone.product_matrix(GRID, 400.0))
+
+
+def test_vsi_model_warnings_come_once_from_the_final_feed() -> None:
+    """The VSI's model warnings (here: almost nothing breaks) are checked once per solve,
+    on the final feed, and carry the unit's name."""
+    from vsikit.plant import Flowsheet, solve
+    from vsikit.plant.units import FeedSource, Product
+    from vsikit.vsi.diagnostics import model_warnings
+
+    weak = VSIUnit(name="vsi", rotor_radius_m=0.255, tip_speed_m_s=25.0, f_mat=0.1,
+                   e0_min=60.0, alpha=0.9)
+    fs = Flowsheet.build([FeedSource(name="feed", rate_tph=100.0, x63_mm=8.0, rr_n=1.5), weak,
+                          Product(name="prod")],
+                         ["feed.out -> vsi.feed", "vsi.product -> prod.feed"])
+    res = solve(fs)
+    expected = [f"VSI 'vsi': {w.message}"
+                for w in model_warnings(weak.crusher, res.streams["feed.out"].psd)]
+    assert expected and "almost nothing breaks" in expected[0]
+    assert [w for w in res.warnings if w.startswith("VSI 'vsi'")] == expected
