@@ -182,8 +182,7 @@ def predict_vsi(feed: Any, rotor_radius_m: float, tip_speeds_m_s: Sequence[float
     shown = list(dict.fromkeys(str(w.message) for w in caught))
     flags = None
     if material is not None:
-        from vsikit.materials import MaterialDatabase
+        from vsikit.materials.use import stored_record
 
-        with MaterialDatabase.open(db) as mdb:
-            flags = list(mdb.get(material).flags)
+        flags = list(stored_record(material, db).flags)
     return Prediction(feed, products, summaries, shown, flags)

@@ -30,9 +30,9 @@ if TYPE_CHECKING:  # imported when first used (the database layer needs SQLAlche
         database_url,
         default_database_path,
     )
-    from vsikit.materials.migrations import table3_records
+    from vsikit.materials.table3 import table3_records
     from vsikit.materials.record import PROVENANCES, RockRecord
-    from vsikit.materials.schema import CURRENT_VERSION
+    from vsikit.materials.rows import CURRENT_VERSION
 
 #: Where each public name lives; :func:`__getattr__` imports its module when first asked.
 _HOMES = {
@@ -41,8 +41,8 @@ _HOMES = {
     "DEFAULT_SIZE_TOLERANCE": "database", "MaterialDatabase": "database",
     "RecordConflict": "database", "ENV_VAR": "engine", "DatabaseError": "engine",
     "WriteDenied": "engine", "database_url": "engine", "default_database_path": "engine",
-    "table3_records": "migrations", "PROVENANCES": "record", "RockRecord": "record",
-    "CURRENT_VERSION": "schema",
+    "table3_records": "table3", "PROVENANCES": "record", "RockRecord": "record",
+    "CURRENT_VERSION": "rows",
 }
 
 

@@ -40,7 +40,7 @@ from vsikit.materials.engine import (
     write_denied,
 )
 from vsikit.materials.migrations import ensure_schema, schema_version
-from vsikit.materials.record import RockRecord
+from vsikit.materials.record import RockRecord, find_record
 from vsikit.materials.schema import CURRENT_VERSION, RockRow, row_values, to_record
 
 T = TypeVar("T")
@@ -180,21 +180,13 @@ class MaterialDatabase:
         Raises :class:`~vsikit.errors.InputError` naming the key when there is none.
         """
         records = self.list()
-        if isinstance(name_or_id, int) and not isinstance(name_or_id, bool):
-            hits = [r for r in records if r.id == name_or_id]
-        else:
-            key = str(name_or_id).strip()
-            hits = [r for r in records if r.name == key]
-            if not hits and key.isdigit():
-                hits = [r for r in records if r.id == int(key)]
-            if not hits:
-                hits = [r for r in records if r.name.casefold() == key.casefold()]
-        if len(hits) != 1:
+        hit = find_record(records, name_or_id)
+        if hit is None:
             near = similar_names(str(name_or_id), [r.name for r in records])
             hint = f"; did you mean {' or '.join(repr(n) for n in near)}?" if near else ""
             raise InputError(f"no rock named or numbered {str(name_or_id)!r} in {self.url} "
                              f"('vsikit materials list' shows them){hint}", field="material")
-        return hits[0]
+        return hit
 
     def find(self, rock_type: str, top_size_mm: float | None = None, *,
              size_tolerance: float = DEFAULT_SIZE_TOLERANCE) -> builtins.list[RockRecord]:

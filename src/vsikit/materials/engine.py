@@ -1,6 +1,7 @@
 """Where the material database lives and how vsikit talks to it safely.
 
-The database is an SQLAlchemy URL. :func:`database_url` resolves it: an explicit URL or
+The database is an SQLAlchemy URL (SQLAlchemy itself is imported by the functions that
+talk to a database, not by this module). :func:`database_url` resolves it: an explicit URL or
 file path, else the environment variable ``VSIKIT_DB``, else
 ``platformdirs.user_data_dir("vsikit")/materials.sqlite``.
 
@@ -33,15 +34,15 @@ import sqlite3
 import time
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any, TypeVar
-
-from sqlalchemy import Engine, create_engine, event
-from sqlalchemy.engine import URL, make_url
-from sqlalchemy.exc import ArgumentError, DBAPIError, OperationalError
-from sqlalchemy.orm import Session
-from sqlalchemy.pool import StaticPool
+from typing import TYPE_CHECKING, Any, TypeVar
 
 from vsikit.errors import InputError, VsikitError, output_path
+
+if TYPE_CHECKING:  # SQLAlchemy is imported by the functions that use it: the sqlite3 path
+    # (vsikit.materials.sqlite_direct) takes this module's names without it
+    from sqlalchemy import Engine
+    from sqlalchemy.engine import URL
+    from sqlalchemy.orm import Session
 
 #: Environment variable that names the database (URL or SQLite file path).
 ENV_VAR = "VSIKIT_DB"
@@ -96,6 +97,9 @@ def database_url(url: str | Path | None = None) -> str:
 
 def safe_url(url: str) -> str:
     """The URL with any password hidden, for messages."""
+    from sqlalchemy.engine import make_url
+    from sqlalchemy.exc import ArgumentError
+
     try:
         return make_url(url).render_as_string(hide_password=True)
     except ArgumentError:
@@ -110,6 +114,11 @@ def _is_memory(url: URL) -> bool:
 def make_engine(url: str, busy_timeout_s: float = DEFAULT_BUSY_TIMEOUT_S) -> Engine:
     """An engine for ``url``; SQLite gets WAL, a busy timeout and ``BEGIN IMMEDIATE`` writes,
     PostgreSQL the busy timeout as ``lock_timeout``."""
+    from sqlalchemy import create_engine, event
+    from sqlalchemy.engine import make_url
+    from sqlalchemy.exc import ArgumentError
+    from sqlalchemy.pool import StaticPool
+
     try:
         parsed = make_url(url)
     except ArgumentError as exc:
@@ -147,7 +156,7 @@ def make_engine(url: str, busy_timeout_s: float = DEFAULT_BUSY_TIMEOUT_S) -> Eng
         cur = dbapi_conn.cursor()
         cur.execute(f"PRAGMA busy_timeout = {timeout_ms}")
         if not memory:
-            _enable_wal(cur, busy_timeout_s)
+            enable_wal(cur, busy_timeout_s)
         cur.execute("PRAGMA foreign_keys = ON")
         cur.close()
 
@@ -159,7 +168,7 @@ def make_engine(url: str, busy_timeout_s: float = DEFAULT_BUSY_TIMEOUT_S) -> Eng
     return engine
 
 
-def _enable_wal(cur: Any, timeout_s: float) -> None:
+def enable_wal(cur: Any, timeout_s: float) -> None:
     """Switch the file to write-ahead logging, waiting while another process holds a lock.
 
     SQLite may answer this pragma with "database is locked" at once, without its busy
@@ -228,6 +237,9 @@ def run_write(engine: Engine, work: Callable[[Session], T], *, attempts: int = 6
     raises. After ``attempts`` busy tries a :class:`DatabaseError` says so; a user without
     write rights gets :class:`WriteDenied`.
     """
+    from sqlalchemy.exc import DBAPIError, OperationalError
+    from sqlalchemy.orm import Session
+
     writer = engine.execution_options(**{WRITE_OPTION: True})
     wait = first_wait_s
     for attempt in range(1, attempts + 1):

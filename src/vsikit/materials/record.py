@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import math
 import re
+from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 from datetime import datetime
 from typing import Any
@@ -265,3 +266,27 @@ estimated, got 'guessed'
             "param_sources": dict(self.param_sources),
             "created_at": self.created_at.isoformat() if self.created_at else None,
         }
+
+
+def find_record(records: Sequence[RockRecord], name_or_id: str | int) -> RockRecord | None:
+    """The one record of ``records`` with this name (exact, else case-insensitive) or id;
+    ``None`` when there is none or more than one.
+
+    How :meth:`vsikit.materials.MaterialDatabase.get` and the ``sqlite3`` path
+    (:mod:`vsikit.materials.sqlite_direct`) both look a rock up.
+
+    >>> recs = [RockRecord(name="Granite A", rock_type="granite", f_mat=1, e0_min=17,
+    ...                    alpha=0.9, id=3)]
+    >>> find_record(recs, "granite a").id, find_record(recs, "3").name, find_record(recs, 4)
+    (3, 'Granite A', None)
+    """
+    if isinstance(name_or_id, int) and not isinstance(name_or_id, bool):
+        hits = [r for r in records if r.id == name_or_id]
+    else:
+        key = str(name_or_id).strip()
+        hits = [r for r in records if r.name == key]
+        if not hits and key.isdigit():
+            hits = [r for r in records if r.id == int(key)]
+        if not hits:
+            hits = [r for r in records if r.name.casefold() == key.casefold()]
+    return hits[0] if len(hits) == 1 else None

@@ -97,12 +97,33 @@ def stored_rock(material: str | int, energy_source: Any = None, *, db: str | Non
     """:func:`rock_for_use` of the record called ``material`` (name or id) in the database
     ``db`` (``None``: ``$VSIKIT_DB`` or the default file); an unknown name is an
     :class:`~vsikit.errors.InputError` on ``field``."""
-    from vsikit.materials.database import MaterialDatabase
-
     try:
-        with MaterialDatabase.open(db) as mdb:
-            record = mdb.get(material)
+        record = stored_record(material, db)
     except InputError as exc:
         raise InputError(exc.message, file=file or exc.file, field=field) from None
     return rock_for_use(record, energy_source, allow_energy_mismatch=allow_energy_mismatch,
                         remedy=remedy, warn=warn, field=field, file=file)
+
+
+def stored_record(material: str | int, db: str | None = None) -> RockRecord:
+    """The record called ``material`` (name or id, as
+    :meth:`~vsikit.materials.MaterialDatabase.get` finds it) in the database ``db``
+    (``None``: ``$VSIKIT_DB`` or the default file).
+
+    A plain SQLite file at the current schema version (or a new one, created and seeded) is
+    read with the standard library's ``sqlite3`` (:mod:`vsikit.materials.sqlite_direct`),
+    without importing SQLAlchemy; any other database, a migration, and every fault (an
+    unknown name, with its suggestions) take :class:`~vsikit.materials.MaterialDatabase`.
+    """
+    from vsikit.materials.engine import database_url
+    from vsikit.materials.record import find_record
+    from vsikit.materials.sqlite_direct import read_records
+
+    records = read_records(database_url(db))
+    hit = None if records is None else find_record(records, material)
+    if hit is not None:
+        return hit
+    from vsikit.materials.database import MaterialDatabase
+
+    with MaterialDatabase.open(db) as mdb:
+        return mdb.get(material)
