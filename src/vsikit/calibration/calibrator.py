@@ -41,7 +41,6 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import OptimizeResult, differential_evolution, least_squares
-from scipy.stats import qmc
 
 from vsikit.breakage.appearance import Appearance, CubicAppearance
 from vsikit.breakage.params import RockParameters
@@ -72,6 +71,7 @@ from vsikit.calibration.problem import (
 )
 from vsikit.calibration.result import CalibrationResult
 from vsikit.calibration.site import BeltCut, unique_labels
+from vsikit.calibration.stats_subset import qmc  # scipy.stats.qmc, without scipy.stats
 from vsikit.errors import InputError
 from vsikit.materials.models import (
     APPEARANCE_MODELS,

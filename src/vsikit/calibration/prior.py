@@ -227,7 +227,7 @@ def site_prior(site: Any, db: str | None = None, strength: float = 1.0,
     read under the default source, and the prior's label says so when the calibration
     uses another one.
     """
-    from vsikit.materials import MaterialDatabase
+    from vsikit.materials.use import stored_records
     from vsikit.vsi.crusher import in_default_convention
     from vsikit.vsi.energy_id import DEFAULT_SOURCE_ID, source_id
 
@@ -241,10 +241,9 @@ def site_prior(site: Any, db: str | None = None, strength: float = 1.0,
     def keep(rec_name: str, rec_site: str | None) -> bool:
         return rec_name.lower() not in skip_names and (rec_site or "").strip().lower() != site_key
 
-    with MaterialDatabase.open(db) as mdb:
-        recs = [r for r in mdb.list() if not r.excluded_from_bands and keep(r.name, r.site)
-                and r.source_id.accepts(used)]
-        url = mdb.url
+    stored, url = stored_records(db)
+    recs = [r for r in stored if not r.excluded_from_bands and keep(r.name, r.site)
+            and r.source_id.accepts(used)]
     if not recs:
         prior = table3_prior(rock_type, strength, exclude=tuple(skip_names))
         if used.kind != "default":

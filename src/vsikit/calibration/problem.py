@@ -34,7 +34,6 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.stats import f as f_dist
 
 from vsikit.breakage.appearance import (
     Appearance,
@@ -46,6 +45,7 @@ from vsikit.breakage.params import RockParameters
 from vsikit.calibration.parameters import VSI_NAMES, ParameterSpace
 from vsikit.calibration.prior import Prior
 from vsikit.calibration.site import BeltCut
+from vsikit.calibration.stats_subset import f as f_dist  # scipy.stats.f, without scipy.stats
 from vsikit.errors import InputError
 from vsikit.vsi.crusher import VSICrusher
 from vsikit.vsi.energy import AnalyticEnergy, EnergySource

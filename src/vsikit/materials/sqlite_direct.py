@@ -38,6 +38,7 @@ import sqlite3
 from datetime import datetime
 from pathlib import Path
 from typing import Any
+from urllib.parse import quote
 
 from vsikit.errors import VsikitError, output_path
 from vsikit.materials.engine import DEFAULT_BUSY_TIMEOUT_S, enable_wal
@@ -87,6 +88,16 @@ def sqlite_file(url: str) -> Path | None:
             or any(ord(c) < 32 for c in path):
         return None
     return Path(path)
+
+
+def shown_url(url: str) -> str:
+    """The plain SQLite URL ``url`` as messages show it: what
+    :func:`vsikit.materials.engine.safe_url` (SQLAlchemy's rendering) gives, without it.
+
+    >>> shown_url("sqlite:////tmp/Gävle rocks.sqlite")
+    'sqlite:////tmp/G%C3%A4vle rocks.sqlite'
+    """
+    return "sqlite:///" + quote(url[len("sqlite:///"):], safe=" +/")
 
 
 def _tables(conn: sqlite3.Connection) -> set[str]:

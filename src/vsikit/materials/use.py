@@ -127,3 +127,23 @@ def stored_record(material: str | int, db: str | None = None) -> RockRecord:
 
     with MaterialDatabase.open(db) as mdb:
         return mdb.get(material)
+
+
+def stored_records(db: str | None = None) -> tuple[list[RockRecord], str]:
+    """Every record of the database ``db`` (as :meth:`~vsikit.materials.MaterialDatabase.list`
+    gives them) and its URL as messages show it (password hidden).
+
+    Read as :func:`stored_record` reads: ``sqlite3`` for a plain SQLite file at the current
+    schema version, else :class:`~vsikit.materials.MaterialDatabase`.
+    """
+    from vsikit.materials.engine import database_url
+    from vsikit.materials.sqlite_direct import read_records, shown_url
+
+    url = database_url(db)
+    records = read_records(url)
+    if records is not None:
+        return records, shown_url(url)
+    from vsikit.materials.database import MaterialDatabase
+
+    with MaterialDatabase.open(db) as mdb:
+        return mdb.list(), mdb.url
