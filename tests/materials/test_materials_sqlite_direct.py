@@ -19,9 +19,9 @@ from vsikit.breakage.uncertainty import ParameterUncertainty
 from vsikit.errors import InputError
 from vsikit.materials import MaterialDatabase, RockRecord
 from vsikit.materials.rows import SQLITE_DDL
-from vsikit.materials.schema import Base, RockRow
-from vsikit.materials.sqlite_direct import read_records, sqlite_file
-from vsikit.materials.use import stored_record, stored_rock
+from vsikit.materials.schema import Base
+from vsikit.materials.sqlite_direct import read_records, shown_url, sqlite_file
+from vsikit.materials.use import stored_record, stored_records, stored_rock
 
 
 def _url(path: Path) -> str:
@@ -162,6 +162,18 @@ def test_url_file_matches_sqlalchemys_reading(tmp_path):
         assert str(sqlite_file(url)) == make_url(url).database
     for name in ("a%20b.sqlite", "a#b.sqlite", "a?b.sqlite"):
         assert sqlite_file(_url(tmp_path / name)) is None
+
+
+@pytest.mark.parametrize("name", ["rocks.sqlite", "Gävle rocks.sqlite", "a@b:c=d+e.sqlite",
+                                  "[x]{y};&$'.sqlite"])
+def test_records_and_shown_url_are_the_sqlalchemy_paths(tmp_path, name):
+    path = tmp_path / "sub dir" / name
+    recs, shown = stored_records(str(path))
+    with MaterialDatabase.open(path) as db:
+        assert shown == db.url == shown_url(_url(path))
+        _same(recs, db.list())
+    mem_recs, mem_shown = stored_records("sqlite://")   # the SQLAlchemy path's own answer
+    assert len(mem_recs) == 19 and mem_shown == "sqlite://"
 
 
 WORKER = textwrap.dedent("""

@@ -30,9 +30,9 @@ if TYPE_CHECKING:  # imported when first used (the database layer needs SQLAlche
         database_url,
         default_database_path,
     )
-    from vsikit.materials.table3 import table3_records
     from vsikit.materials.record import PROVENANCES, RockRecord
     from vsikit.materials.rows import CURRENT_VERSION
+    from vsikit.materials.table3 import table3_records
 
 #: Where each public name lives; :func:`__getattr__` imports its module when first asked.
 _HOMES = {
