@@ -177,14 +177,19 @@ def read_records(url: str, busy_timeout_s: float = DEFAULT_BUSY_TIMEOUT_S
     except _FALL_BACK:
         return None
     try:
+        conn.execute("BEGIN")          # one snapshot for the version and the rows
         version = _version(conn)
         if version == 0:
+            conn.execute("COMMIT")
             version = _create(conn)
+            conn.execute("BEGIN")
         if version != CURRENT_VERSION:
             return None
         cur = conn.execute("SELECT * FROM rocks ORDER BY id")
         names = [d[0] for d in cur.description]
-        return [to_record(_Row(dict(zip(names, r, strict=True)))) for r in cur]
+        rows = cur.fetchall()
+        conn.execute("COMMIT")
+        return [to_record(_Row(dict(zip(names, r, strict=True)))) for r in rows]
     except _FALL_BACK:
         return None
     finally:
