@@ -114,8 +114,9 @@ def test_calibrated_records_with_every_model_read_the_same(tmp_path):
                    surface={"surface_rate_kg_kj": 0.01, "surface_size_ratio": 0.03,
                             "surface_slope": 0.5}),
     ]
-    with MaterialDatabase.open(path) as db:
-        db.add_many(recs)
+    assert read_records(_url(path)) is not None             # created by sqlite3 ...
+    with MaterialDatabase.open(path) as db:                  # ... written by SQLAlchemy
+        assert db.add_many(recs) == [20, 21]
         orm = db.list()
     direct = read_records(_url(path))
     assert direct is not None and len(direct) == 21
@@ -142,6 +143,22 @@ def test_other_databases_take_the_sqlalchemy_path(tmp_path, v1_file):
     text.write_text("not a database\n" * 100)
     assert read_records(_url(text)) is None
     assert text.read_text() == "not a database\n" * 100
+
+
+def test_a_failed_seed_leaves_no_tables_and_the_next_use_seeds(tmp_path, monkeypatch):
+    import vsikit.materials.sqlite_direct as direct
+
+    path = tmp_path / "rocks.sqlite"
+
+    def broken() -> list[RockRecord]:
+        raise sqlite3.OperationalError("disk I/O error")
+
+    monkeypatch.setattr(direct, "table3_records", broken)
+    assert read_records(_url(path)) is None                 # the SQLAlchemy path answers
+    assert _layout(path) == []                              # the transaction rolled back
+    monkeypatch.undo()
+    recs = read_records(_url(path))
+    assert recs is not None and [r.id for r in recs] == list(range(1, 20))
 
 
 def test_faults_give_the_sqlalchemy_paths_messages(tmp_path):
