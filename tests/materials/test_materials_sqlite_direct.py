@@ -195,28 +195,36 @@ def test_records_and_shown_url_are_the_sqlalchemy_paths(tmp_path, name):
 
 WORKER = textwrap.dedent("""
     import json, sys, time
-    from vsikit.materials.sqlite_direct import read_records
-    url, start_at = sys.argv[1], float(sys.argv[2])
+    url, start_at, path = sys.argv[1], float(sys.argv[2]), sys.argv[3]
+    if path == "sqlalchemy":
+        from vsikit.materials import MaterialDatabase
+    else:
+        from vsikit.materials.sqlite_direct import read_records
     while time.time() < start_at:
         time.sleep(0.001)
-    recs = read_records(url)
+    if path == "sqlalchemy":
+        with MaterialDatabase.open(url) as db:
+            recs = db.list()
+    else:
+        recs = read_records(url)
     print(json.dumps(None if recs is None else [r.id for r in recs]))
     print(json.dumps("sqlalchemy" in sys.modules))
 """)
 
 
-def test_processes_creating_one_new_file_at_once_seed_it_once(tmp_path):
+@pytest.mark.parametrize("paths", [("sqlite3",) * 4, ("sqlite3", "sqlalchemy") * 2])
+def test_processes_creating_one_new_file_at_once_seed_it_once(tmp_path, paths):
     path = tmp_path / "new" / "rocks.sqlite"
-    start_at = time.time() + 1.5
-    procs = [subprocess.Popen([sys.executable, "-c", WORKER, _url(path), str(start_at)],
+    start_at = time.time() + 2.0
+    procs = [subprocess.Popen([sys.executable, "-c", WORKER, _url(path), str(start_at), which],
                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-             for _ in range(4)]
-    for p in procs:
+             for which in paths]
+    for p, which in zip(procs, paths, strict=True):
         out, err = p.communicate(timeout=120)
         assert p.returncode == 0, err
         ids, imported = (json.loads(line) for line in out.strip().splitlines()[-2:])
         assert ids == list(range(1, 20))
-        assert imported is False
+        assert imported is (which == "sqlalchemy")
     con = sqlite3.connect(path)
     assert con.execute("SELECT count(*) FROM rocks").fetchone() == (19,)
     assert con.execute("SELECT count(*) FROM schema_version").fetchone() == (1,)
