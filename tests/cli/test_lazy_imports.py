@@ -7,6 +7,7 @@ back into one of these paths fails here, whatever the machine's speed."""
 from __future__ import annotations
 
 import json
+import os
 import sqlite3
 import subprocess
 import sys
@@ -37,7 +38,7 @@ print(json.dumps({"code": code, "modules": sorted(sys.modules)}), file=sys.stder
 
 def loaded(args: list[str], db: Path) -> set[str]:
     """The top-level and dotted module names a fresh ``vsikit ARGS`` process loaded."""
-    env = {"PATH": "/usr/bin:/bin", "VSIKIT_DB": str(db), "HOME": str(db.parent)}
+    env = {**os.environ, "VSIKIT_DB": str(db)}
     done = subprocess.run([sys.executable, "-c", RUNNER, json.dumps(args)], cwd=REPO, env=env,
                           capture_output=True, text=True, timeout=300)
     report = json.loads(done.stderr.strip().splitlines()[-1])
@@ -64,6 +65,11 @@ def test_predict_imports_no_database_layer_or_scipy(tmp_path, rock):
         assert heavy_in(mods, HEAVY) == []
     if rock[0] == "--material":
         assert db.exists()
+
+
+def test_a_rock_type_band_imports_no_database_layer(tmp_path):
+    mods = loaded(["predict", *FEED, "--rock-type", "granite", "--json"], tmp_path / "r.sqlite")
+    assert "vsikit.materials.band" in mods and heavy_in(mods, HEAVY) == []
 
 
 def test_calibrate_imports_no_database_layer_or_scipy_stats(tmp_path):

@@ -17,11 +17,12 @@ from sqlalchemy.schema import CreateIndex, CreateTable
 
 from vsikit.breakage.uncertainty import ParameterUncertainty
 from vsikit.errors import InputError
-from vsikit.materials import MaterialDatabase, RockRecord
+from vsikit.materials import MaterialDatabase, RockRecord, rock_type_band
 from vsikit.materials.rows import SQLITE_DDL
 from vsikit.materials.schema import Base
 from vsikit.materials.sqlite_direct import read_records, shown_url, sqlite_file
-from vsikit.materials.use import stored_record, stored_records, stored_rock
+from vsikit.materials.use import stored_record, stored_records, stored_rock, stored_rocks
+from vsikit.psd import RosinRammler
 
 
 def _url(path: Path) -> str:
@@ -159,6 +160,25 @@ def test_a_failed_seed_leaves_no_tables_and_the_next_use_seeds(tmp_path, monkeyp
     monkeypatch.undo()
     recs = read_records(_url(path))
     assert recs is not None and [r.id for r in recs] == list(range(1, 20))
+
+
+def test_rock_type_bands_are_the_same_from_both_paths(tmp_path):
+    path = tmp_path / "rocks.sqlite"
+    feed = RosinRammler(8.0, 1.2).to_psd()
+    rocks = stored_rocks(str(path))                          # sqlite3: creates and seeds
+    with MaterialDatabase.open(path) as db:
+        for kw in ({}, {"top_size_mm": 11.2}, {"top_size_mm": 16.0, "size_tolerance": 0.5},
+                   {"include_flagged": True}):
+            assert rock_type_band(rocks, "Granite", feed, 0.255, 70.0, **kw).as_dict() == \
+                rock_type_band(db, "Granite", feed, 0.255, 70.0, **kw).as_dict()
+        assert rocks.rock_types() == db.rock_types() and rocks.url == db.url
+        for bad in ({"top_size_mm": -1.0}, {}):
+            with pytest.raises(InputError) as direct:
+                rock_type_band(rocks, "marble" if not bad else "granite", feed, 0.255, 70.0,
+                               **bad)
+            with pytest.raises(InputError) as orm:
+                rock_type_band(db, "marble" if not bad else "granite", feed, 0.255, 70.0, **bad)
+            assert str(direct.value) == str(orm.value)
 
 
 def test_faults_give_the_sqlalchemy_paths_messages(tmp_path):

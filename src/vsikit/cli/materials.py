@@ -396,11 +396,11 @@ def band_prediction(feed: PSD, rock_type: str, top_size_mm: float | None, db: st
     """The rock-type band of ``predict --rock-type`` (``same_energy``: only the rocks
     calibrated under ``energy_source``; see :func:`vsikit.materials.rock_type_band`)."""
     from vsikit.materials import rock_type_band
+    from vsikit.materials.use import stored_rocks
 
-    with open_db(db) as mdb:
-        return rock_type_band(mdb, rock_type, feed, rotor_radius_m, tip_speed_m_s,
-                              top_size_mm=top_size_mm, energy_source=energy_source,
-                              impacts=impacts, same_energy=same_energy)
+    return rock_type_band(stored_rocks(db), rock_type, feed, rotor_radius_m, tip_speed_m_s,
+                          top_size_mm=top_size_mm, energy_source=energy_source,
+                          impacts=impacts, same_energy=same_energy)
 
 
 def band_summary(band: PredictionBand, rock_type: str, plot: Path | None) -> dict[str, Any]:

@@ -46,6 +46,7 @@ from vsikit.vsi.crusher import EnergyMismatchWarning
 
 if TYPE_CHECKING:
     from vsikit.materials.database import MaterialDatabase
+    from vsikit.materials.use import StoredRocks
 
 CENTRAL_METHODS = ("median", "mean")
 
@@ -171,8 +172,8 @@ def predict_band(feed: PSD, records: Sequence[RockRecord], rotor_radius_m: float
                           tuple(products), central_psd, central, describe)
 
 
-def rock_type_band(db: MaterialDatabase, rock_type: str, feed: PSD, rotor_radius_m: float,
-                   tip_speed_m_s: float, *, top_size_mm: float | None = None,
+def rock_type_band(db: MaterialDatabase | StoredRocks, rock_type: str, feed: PSD,
+                   rotor_radius_m: float, tip_speed_m_s: float, *, top_size_mm: float | None = None,
                    size_tolerance: float | None = None, include_flagged: bool = False,
                    same_energy: bool = True, **kwargs: Any) -> PredictionBand:
     """:func:`predict_band` with every record of ``rock_type`` (and near ``top_size_mm``).

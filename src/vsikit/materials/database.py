@@ -40,14 +40,16 @@ from vsikit.materials.engine import (
     write_denied,
 )
 from vsikit.materials.migrations import ensure_schema, schema_version
-from vsikit.materials.record import RockRecord, find_record
+from vsikit.materials.record import (
+    DEFAULT_SIZE_TOLERANCE,
+    RockRecord,
+    find_record,
+    records_of_type,
+    rock_types_of,
+)
 from vsikit.materials.schema import CURRENT_VERSION, RockRow, row_values, to_record
 
 T = TypeVar("T")
-
-#: Relative top-size tolerance of :meth:`MaterialDatabase.find` (0.25: within a factor 1.25).
-DEFAULT_SIZE_TOLERANCE = 0.25
-
 
 #: Rows per INSERT/SELECT statement of a batch write (below every backend's parameter limit).
 BATCH_ROWS = 500
@@ -195,24 +197,12 @@ class MaterialDatabase:
         With ``top_size_mm``, only records whose top size is within a factor
         ``1 + size_tolerance`` of it (either way) are kept; records without one are left out.
         """
-        want = rock_type.strip().casefold()
-        hits = [r for r in self.list() if r.rock_type.casefold() == want]
-        if top_size_mm is not None:
-            if not top_size_mm > 0:
-                raise InputError(f"must be a positive size in mm, got {top_size_mm}",
-                                 field="top_size_mm")
-            limit = 1.0 + size_tolerance
-            hits = [r for r in hits if r.top_size_mm is not None
-                    and max(r.top_size_mm, top_size_mm) / min(r.top_size_mm, top_size_mm)
-                    <= limit * (1 + 1e-12)]
-        return hits
+        return records_of_type(self.list(), rock_type, top_size_mm,
+                               size_tolerance=size_tolerance)
 
     def rock_types(self) -> builtins.list[str]:
         """The geological types present, sorted, one spelling each."""
-        seen: dict[str, str] = {}
-        for r in self.list():
-            seen.setdefault(r.rock_type.casefold(), r.rock_type)
-        return sorted(seen.values(), key=str.casefold)
+        return rock_types_of(self.list())
 
     # -- writing -------------------------------------------------------------------------
     def add(self, rec: RockRecord, *, replace: bool = False) -> int:

@@ -23,6 +23,9 @@ from vsikit.materials.models import (
 )
 from vsikit.vsi.energy_id import EnergySourceId
 
+#: Relative top-size tolerance of a rock-type search (0.25: within a factor 1.25).
+DEFAULT_SIZE_TOLERANCE = 0.25
+
 #: Where a record's values come from: a publication, a calibration on belt cuts, or a guess.
 PROVENANCES = ("published", "calibrated", "estimated")
 
@@ -290,3 +293,38 @@ def find_record(records: Sequence[RockRecord], name_or_id: str | int) -> RockRec
         if not hits:
             hits = [r for r in records if r.name.casefold() == key.casefold()]
     return hits[0] if len(hits) == 1 else None
+
+
+def records_of_type(records: Sequence[RockRecord], rock_type: str,
+                    top_size_mm: float | None = None, *,
+                    size_tolerance: float = DEFAULT_SIZE_TOLERANCE) -> list[RockRecord]:
+    """Records of a geological type (case-insensitive), optionally near a top size
+    (:meth:`vsikit.materials.MaterialDatabase.find`).
+
+    With ``top_size_mm``, only records whose top size is within a factor
+    ``1 + size_tolerance`` of it (either way) are kept; records without one are left out.
+
+    >>> recs = [RockRecord(name=f"g{s}", rock_type="Granite", f_mat=1, e0_min=17, alpha=0.9,
+    ...                    top_size_mm=s) for s in (8.0, 11.2, 16.0)]
+    >>> [r.name for r in records_of_type(recs, "granite", 12.0)], rock_types_of(recs)
+    (['g11.2'], ['Granite'])
+    """
+    want = rock_type.strip().casefold()
+    hits = [r for r in records if r.rock_type.casefold() == want]
+    if top_size_mm is not None:
+        if not top_size_mm > 0:
+            raise InputError(f"must be a positive size in mm, got {top_size_mm}",
+                             field="top_size_mm")
+        limit = 1.0 + size_tolerance
+        hits = [r for r in hits if r.top_size_mm is not None
+                and max(r.top_size_mm, top_size_mm) / min(r.top_size_mm, top_size_mm)
+                <= limit * (1 + 1e-12)]
+    return hits
+
+
+def rock_types_of(records: Sequence[RockRecord]) -> list[str]:
+    """The geological types of ``records``, sorted, one spelling each (the first)."""
+    seen: dict[str, str] = {}
+    for r in records:
+        seen.setdefault(r.rock_type.casefold(), r.rock_type)
+    return sorted(seen.values(), key=str.casefold)

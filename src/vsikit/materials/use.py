@@ -34,6 +34,7 @@ Examples
 from __future__ import annotations
 
 import warnings
+from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 from vsikit.breakage.params import RockParameters
@@ -147,3 +148,41 @@ def stored_records(db: str | None = None) -> tuple[list[RockRecord], str]:
 
     with MaterialDatabase.open(db) as mdb:
         return mdb.list(), mdb.url
+
+
+@dataclass(frozen=True)
+class StoredRocks:
+    """The records of one database as read at one moment, with the reading lookups of
+    :class:`~vsikit.materials.MaterialDatabase` (:meth:`find`, :meth:`rock_types`,
+    :attr:`url`): what :func:`vsikit.materials.rock_type_band` needs, without the
+    database layer (:func:`stored_rocks`)."""
+
+    records: tuple[RockRecord, ...]
+    url: str
+
+    def find(self, rock_type: str, top_size_mm: float | None = None, *,
+             size_tolerance: float | None = None) -> list[RockRecord]:
+        """:meth:`vsikit.materials.MaterialDatabase.find` on these records."""
+        from vsikit.materials.record import DEFAULT_SIZE_TOLERANCE, records_of_type
+
+        return records_of_type(self.records, rock_type, top_size_mm,
+                               size_tolerance=DEFAULT_SIZE_TOLERANCE if size_tolerance is None
+                               else size_tolerance)
+
+    def rock_types(self) -> list[str]:
+        """:meth:`vsikit.materials.MaterialDatabase.rock_types` of these records."""
+        from vsikit.materials.record import rock_types_of
+
+        return rock_types_of(self.records)
+
+
+def stored_rocks(db: str | None = None) -> StoredRocks:
+    """The records of ``db`` (:func:`stored_records`: ``sqlite3`` where it can) for reading.
+
+    >>> import tempfile, pathlib
+    >>> rocks = stored_rocks(str(pathlib.Path(tempfile.mkdtemp()) / "rocks.sqlite"))
+    >>> [r.site for r in rocks.find("GRANITE", top_size_mm=11.2)], rocks.rock_types()[:2]
+    (['Tierp', 'Gävle', 'Gävle'], ['Diabase', 'Diorite'])
+    """
+    records, url = stored_records(db)
+    return StoredRocks(tuple(records), url)
