@@ -7,6 +7,8 @@ Times, as the user runs them (``vsikit`` of this environment, ``--json``):
   brand-new ``VSIKIT_DB`` file (the first use creates it and seeds Table 3, as for a new
   user) and on an existing one;
 * the same with explicit ``--f-mat 0.25 --e0-min 21.04 --alpha 0.94`` (no database);
+* ``vsikit predict ... --rock-type granite --json`` (the band of every granite) on an
+  existing database;
 * ``vsikit calibrate SITE --json`` for every example site, target < 1.0 s, each on a new
   ``VSIKIT_DB`` (its prior reads the database).
 
@@ -52,6 +54,8 @@ COMMANDS: list[tuple[str, list[str], str, float | None]] = [
     ("predict --material, existing DB", MATERIAL, "existing", 0.5),
     ("predict explicit parameters", [VSIKIT, "predict", *FEED, "--f-mat", "0.25", "--e0-min",
                                      "21.04", "--alpha", "0.94", "--json"], "new", None),
+    ("predict --rock-type, existing DB", [VSIKIT, "predict", *FEED, "--rock-type", "granite",
+                                          "--json"], "existing", None),
     *((f"calibrate {site.parent.name}", [VSIKIT, "calibrate", str(site.relative_to(REPO)),
                                          "--json"], "new", 1.0)
       for site in sorted((REPO / "examples" / "sites").glob("*/site.toml"))),
