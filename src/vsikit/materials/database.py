@@ -40,14 +40,16 @@ from vsikit.materials.engine import (
     write_denied,
 )
 from vsikit.materials.migrations import ensure_schema, schema_version
-from vsikit.materials.record import RockRecord
+from vsikit.materials.record import (
+    DEFAULT_SIZE_TOLERANCE,
+    RockRecord,
+    find_record,
+    records_of_type,
+    rock_types_of,
+)
 from vsikit.materials.schema import CURRENT_VERSION, RockRow, row_values, to_record
 
 T = TypeVar("T")
-
-#: Relative top-size tolerance of :meth:`MaterialDatabase.find` (0.25: within a factor 1.25).
-DEFAULT_SIZE_TOLERANCE = 0.25
-
 
 #: Rows per INSERT/SELECT statement of a batch write (below every backend's parameter limit).
 BATCH_ROWS = 500
@@ -180,21 +182,13 @@ class MaterialDatabase:
         Raises :class:`~vsikit.errors.InputError` naming the key when there is none.
         """
         records = self.list()
-        if isinstance(name_or_id, int) and not isinstance(name_or_id, bool):
-            hits = [r for r in records if r.id == name_or_id]
-        else:
-            key = str(name_or_id).strip()
-            hits = [r for r in records if r.name == key]
-            if not hits and key.isdigit():
-                hits = [r for r in records if r.id == int(key)]
-            if not hits:
-                hits = [r for r in records if r.name.casefold() == key.casefold()]
-        if len(hits) != 1:
+        hit = find_record(records, name_or_id)
+        if hit is None:
             near = similar_names(str(name_or_id), [r.name for r in records])
             hint = f"; did you mean {' or '.join(repr(n) for n in near)}?" if near else ""
             raise InputError(f"no rock named or numbered {str(name_or_id)!r} in {self.url} "
                              f"('vsikit materials list' shows them){hint}", field="material")
-        return hits[0]
+        return hit
 
     def find(self, rock_type: str, top_size_mm: float | None = None, *,
              size_tolerance: float = DEFAULT_SIZE_TOLERANCE) -> builtins.list[RockRecord]:
@@ -203,24 +197,12 @@ class MaterialDatabase:
         With ``top_size_mm``, only records whose top size is within a factor
         ``1 + size_tolerance`` of it (either way) are kept; records without one are left out.
         """
-        want = rock_type.strip().casefold()
-        hits = [r for r in self.list() if r.rock_type.casefold() == want]
-        if top_size_mm is not None:
-            if not top_size_mm > 0:
-                raise InputError(f"must be a positive size in mm, got {top_size_mm}",
-                                 field="top_size_mm")
-            limit = 1.0 + size_tolerance
-            hits = [r for r in hits if r.top_size_mm is not None
-                    and max(r.top_size_mm, top_size_mm) / min(r.top_size_mm, top_size_mm)
-                    <= limit * (1 + 1e-12)]
-        return hits
+        return records_of_type(self.list(), rock_type, top_size_mm,
+                               size_tolerance=size_tolerance)
 
     def rock_types(self) -> builtins.list[str]:
         """The geological types present, sorted, one spelling each."""
-        seen: dict[str, str] = {}
-        for r in self.list():
-            seen.setdefault(r.rock_type.casefold(), r.rock_type)
-        return sorted(seen.values(), key=str.casefold)
+        return rock_types_of(self.list())
 
     # -- writing -------------------------------------------------------------------------
     def add(self, rec: RockRecord, *, replace: bool = False) -> int:

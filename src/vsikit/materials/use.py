@@ -34,6 +34,7 @@ Examples
 from __future__ import annotations
 
 import warnings
+from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 from vsikit.breakage.params import RockParameters
@@ -97,12 +98,91 @@ def stored_rock(material: str | int, energy_source: Any = None, *, db: str | Non
     """:func:`rock_for_use` of the record called ``material`` (name or id) in the database
     ``db`` (``None``: ``$VSIKIT_DB`` or the default file); an unknown name is an
     :class:`~vsikit.errors.InputError` on ``field``."""
-    from vsikit.materials.database import MaterialDatabase
-
     try:
-        with MaterialDatabase.open(db) as mdb:
-            record = mdb.get(material)
+        record = stored_record(material, db)
     except InputError as exc:
         raise InputError(exc.message, file=file or exc.file, field=field) from None
     return rock_for_use(record, energy_source, allow_energy_mismatch=allow_energy_mismatch,
                         remedy=remedy, warn=warn, field=field, file=file)
+
+
+def stored_record(material: str | int, db: str | None = None) -> RockRecord:
+    """The record called ``material`` (name or id, as
+    :meth:`~vsikit.materials.MaterialDatabase.get` finds it) in the database ``db``
+    (``None``: ``$VSIKIT_DB`` or the default file).
+
+    A plain SQLite file at the current schema version (or a new one, created and seeded) is
+    read with the standard library's ``sqlite3`` (:mod:`vsikit.materials.sqlite_direct`),
+    without importing SQLAlchemy; any other database, a migration, and every fault (an
+    unknown name, with its suggestions) take :class:`~vsikit.materials.MaterialDatabase`.
+    """
+    from vsikit.materials.engine import database_url
+    from vsikit.materials.record import find_record
+    from vsikit.materials.sqlite_direct import read_records
+
+    records = read_records(database_url(db))
+    hit = None if records is None else find_record(records, material)
+    if hit is not None:
+        return hit
+    from vsikit.materials.database import MaterialDatabase
+
+    with MaterialDatabase.open(db) as mdb:
+        return mdb.get(material)
+
+
+def stored_records(db: str | None = None) -> tuple[list[RockRecord], str]:
+    """Every record of the database ``db`` (as :meth:`~vsikit.materials.MaterialDatabase.list`
+    gives them) and its URL as messages show it (password hidden).
+
+    Read as :func:`stored_record` reads: ``sqlite3`` for a plain SQLite file at the current
+    schema version, else :class:`~vsikit.materials.MaterialDatabase`.
+    """
+    from vsikit.materials.engine import database_url
+    from vsikit.materials.sqlite_direct import read_records, shown_url
+
+    url = database_url(db)
+    records = read_records(url)
+    if records is not None:
+        return records, shown_url(url)
+    from vsikit.materials.database import MaterialDatabase
+
+    with MaterialDatabase.open(db) as mdb:
+        return mdb.list(), mdb.url
+
+
+@dataclass(frozen=True)
+class StoredRocks:
+    """The records of one database as read at one moment, with the reading lookups of
+    :class:`~vsikit.materials.MaterialDatabase` (:meth:`find`, :meth:`rock_types`,
+    :attr:`url`): what :func:`vsikit.materials.rock_type_band` needs, without the
+    database layer (:func:`stored_rocks`)."""
+
+    records: tuple[RockRecord, ...]
+    url: str
+
+    def find(self, rock_type: str, top_size_mm: float | None = None, *,
+             size_tolerance: float | None = None) -> list[RockRecord]:
+        """:meth:`vsikit.materials.MaterialDatabase.find` on these records."""
+        from vsikit.materials.record import DEFAULT_SIZE_TOLERANCE, records_of_type
+
+        return records_of_type(self.records, rock_type, top_size_mm,
+                               size_tolerance=DEFAULT_SIZE_TOLERANCE if size_tolerance is None
+                               else size_tolerance)
+
+    def rock_types(self) -> list[str]:
+        """:meth:`vsikit.materials.MaterialDatabase.rock_types` of these records."""
+        from vsikit.materials.record import rock_types_of
+
+        return rock_types_of(self.records)
+
+
+def stored_rocks(db: str | None = None) -> StoredRocks:
+    """The records of ``db`` (:func:`stored_records`: ``sqlite3`` where it can) for reading.
+
+    >>> import tempfile, pathlib
+    >>> rocks = stored_rocks(str(pathlib.Path(tempfile.mkdtemp()) / "rocks.sqlite"))
+    >>> [r.site for r in rocks.find("GRANITE", top_size_mm=11.2)], rocks.rock_types()[:2]
+    (['Tierp', 'Gävle', 'Gävle'], ['Diabase', 'Diorite'])
+    """
+    records, url = stored_records(db)
+    return StoredRocks(tuple(records), url)
