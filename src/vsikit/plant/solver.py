@@ -16,6 +16,7 @@ from __future__ import annotations
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -37,24 +38,44 @@ class _Pass:
     feeds: dict[str, Stream]
 
 
-def _run_pass(fs: Flowsheet, rs: RecycleStructure, tear_values: Mapping[Connection, Stream]
-              ) -> _Pass:
+#: A unit's output and the total of its inlets, as one pass computed them.
+_Ran = tuple[UnitOutput, Stream]
+
+
+def _run_pass(fs: Flowsheet, rs: RecycleStructure, tear_values: Mapping[Connection, Stream],
+              fixed: Mapping[str, _Ran] | None = None) -> _Pass:
+    """Run every unit once in calculation order; units in ``fixed`` are not run again
+    (their output is reused)."""
     grid = fs.grid
     streams: dict[Connection, Stream] = {}
     outputs: dict[str, UnitOutput] = {}
     feeds: dict[str, Stream] = {}
-    inlets = {n: fs.inlets(n) for n in fs.units}
     for name in rs.order:
         unit = fs.units[name]
-        ins: dict[str, Stream] = {}
-        for c in inlets[name]:
-            ins[c.dst_port] = tear_values[c] if c in tear_values else streams[c]
-        out = unit.run(ins, grid)
-        outputs[name] = out
-        feeds[name] = unit.inlet_total(ins, grid)
+        ran = fixed.get(name) if fixed else None
+        if ran is None:
+            ins: dict[str, Stream] = {}
+            for c in fs.inlets(name):
+                ins[c.dst_port] = tear_values[c] if c in tear_values else streams[c]
+            ran = (unit.run(ins, grid), unit.inlet_total(ins, grid))
+        out = outputs[name] = ran[0]
+        feeds[name] = ran[1]
         for c in fs.outlets(name):
             streams[c] = out.streams[c.src_port]
     return _Pass(streams, outputs, feeds)
+
+
+def _beyond_tears(fs: Flowsheet, rs: RecycleStructure) -> set[str]:
+    """Units a tear stream reaches (downstream of one); the others see the same inlets
+    on every pass and, being pure functions of them, give the same outputs."""
+    reached: set[str] = set()
+    todo = [c.dst for c in rs.tears]
+    while todo:
+        name = todo.pop()
+        if name not in reached:
+            reached.add(name)
+            todo.extend(c.dst for c in fs.outlets(name))
+    return reached
 
 
 def _as_array(streams: list[Stream]) -> NDArray[np.float64]:
@@ -63,15 +84,18 @@ def _as_array(streams: list[Stream]) -> NDArray[np.float64]:
     return np.array([np.append(s.class_tph, s.water_tph) for s in streams])
 
 
-def _fresh_feed_tph(fs: Flowsheet) -> float:
-    total = 0.0
-    for n in fs.feed_units:
-        out = fs.units[n].run({}, fs.grid)
-        total += sum(s.tph for s in out.streams.values())
-    return total
+def _feed_outputs(fs: Flowsheet) -> dict[str, _Ran]:
+    """The feed units' outputs (they have no inlets)."""
+    return {n: (fs.units[n].run({}, fs.grid), fs.units[n].inlet_total({}, fs.grid))
+            for n in fs.feed_units}
 
 
-def solve(fs: Flowsheet, *, method: str | None = None) -> PlantResult:
+def _fresh_feed_tph(feeds: Mapping[str, _Ran]) -> float:
+    return sum((sum(s.tph for s in out.streams.values()) for out, _ in feeds.values()), 0.0)
+
+
+def solve(fs: Flowsheet, *, method: str | None = None,
+          start: PlantResult | None = None) -> PlantResult:
     """Solve the flowsheet's steady-state mass balance.
 
     Parameters
@@ -80,6 +104,11 @@ def solve(fs: Flowsheet, *, method: str | None = None) -> PlantResult:
         A validated flowsheet.
     method:
         ``"wegstein"`` or ``"substitution"``; default: the flowsheet's solver options.
+    start:
+        A converged result of the same plant at nearby settings: its tear streams are
+        the first estimate (a warm start; an optimiser's neighbouring candidates close
+        in fewer passes). The answer is the same to the solver's tolerances
+        (``fs.solver``); without it the tears start empty.
 
     Returns
     -------
@@ -105,10 +134,12 @@ def solve(fs: Flowsheet, *, method: str | None = None) -> PlantResult:
     rs = fs.recycle
     grid = fs.grid
     n = grid.n_classes
-    fresh = _fresh_feed_tph(fs)
+    fixed = _feed_outputs(fs)
+    fresh = _fresh_feed_tph(fixed)
+    beyond = _beyond_tears(fs, rs)
     scale = max(fresh, 1e-12)
     tears = list(rs.tears)
-    x = np.zeros((len(tears), n + 1))
+    x = _start(tears, n, start)
     x_prev: NDArray[np.float64] | None = None
     g_prev: NDArray[np.float64] | None = None
     stuck = np.zeros((len(tears), n), dtype=int)
@@ -120,7 +151,9 @@ def solve(fs: Flowsheet, *, method: str | None = None) -> PlantResult:
     for it in range(1, opts.max_iterations + 1):
         tear_values = {c: Stream.trusted(grid, x[k, :n].copy(), x[k, n])
                        for k, c in enumerate(tears)}
-        ps = _run_pass(fs, rs, tear_values)
+        ps = _run_pass(fs, rs, tear_values, fixed)
+        if it == 1:
+            fixed.update((u, (ps.outputs[u], ps.feeds[u])) for u in rs.order if u not in beyond)
         if not tears:
             converged, message = True, "no recycle loops: solved in one pass"
             break
@@ -173,15 +206,32 @@ def solve(fs: Flowsheet, *, method: str | None = None) -> PlantResult:
                    f"'{growing.stream_name if growing else '-'}'")
     if not converged:
         ps = _run_pass(fs, rs, {c: Stream(grid, x[k, :n], x[k, n])
-                                for k, c in enumerate(tears)})
+                                for k, c in enumerate(tears)}, fixed)
     return _result(fs, rs, ps, converged, message, it, meth, fresh, residuals,
                    time.perf_counter() - t0, growing)
+
+
+def _start(tears: list[Connection], n: int, start: PlantResult | None) -> NDArray[np.float64]:
+    """The first estimate of the tear streams: ``start``'s (when it is a converged result
+    with the same tears on a grid of ``n`` classes) or zeros."""
+    x = np.zeros((len(tears), n + 1))
+    if start is None or not start.converged:
+        return x
+    for k, c in enumerate(tears):
+        sr = start.streams.get(c.stream_name)
+        if sr is None or sr.stream.class_tph.shape != (n,):
+            return np.zeros((len(tears), n + 1))
+        x[k, :n] = sr.stream.class_tph
+        x[k, n] = sr.stream.water_tph
+    return x
 
 
 def _psd_change(x: NDArray[np.float64], g: NDArray[np.float64], scale: float) -> float:
     qx = x.sum(axis=1, keepdims=True)
     qg = g.sum(axis=1, keepdims=True)
     live = (qx[:, 0] > 1e-9 * scale) & (qg[:, 0] > 1e-9 * scale)
+    if live.all():  # the usual case: no selection needed
+        return float(np.max(np.abs(x / qx - g / qg)))
     if not np.any(live):
         return 0.0 if np.allclose(qx, qg, atol=1e-9 * scale) else 1.0
     return float(np.max(np.abs(x[live] / qx[live] - g[live] / qg[live])))
@@ -197,7 +247,8 @@ def _wegstein(x: NDArray[np.float64], gx: NDArray[np.float64], x_prev: NDArray[n
     with np.errstate(divide="ignore", invalid="ignore"):
         s = np.where(np.abs(dx) > 1e-14, dg / dx, 0.0)
         q = np.where(np.abs(s - 1.0) > 1e-12, s / (s - 1.0), q_min)
-    q = np.clip(np.nan_to_num(q, nan=0.0), q_min, q_max)
+    q[np.isnan(q)] = 0.0  # (infinite q is clipped to the bounds below)
+    q = np.clip(q, q_min, q_max)
     return q * x + (1.0 - q) * gx
 
 
@@ -227,12 +278,17 @@ def _result(fs: Flowsheet, rs: RecycleStructure, ps: _Pass, converged: bool, mes
     units: dict[str, UnitResult] = {}
     warnings: list[str] = []
     violations: dict[str, float] = {}
+    checks: dict[str, Any] = {}
     for name in fs.units:
         u = fs.units[name]
         out = ps.outputs[name]
         report = getattr(u, "report", None)
-        if report is not None:  # end-of-solve checks (product specs, belt samples)
-            extra = report(ps.feeds[name])
+        check = getattr(u, "check", None) if not u.output_ports() else None
+        if check is not None:  # a product's spec rows, for its report and the result
+            checks[name] = check(ps.feeds[name])
+        if report is not None:  # end-of-solve checks (product specs, belt samples, VSI model)
+            extra = report(ps.feeds[name]) if check is None else \
+                report(ps.feeds[name], rows=checks[name])
             out = UnitOutput(out.streams, out.power_kw, out.load_ratio,
                              {**out.info, **extra.info}, out.warnings + extra.warnings)
         q_out = sum(s.tph for s in out.streams.values())
@@ -246,7 +302,6 @@ def _result(fs: Flowsheet, rs: RecycleStructure, ps: _Pass, converged: bool, mes
         if out.load_ratio is not None and out.load_ratio > 1.0:
             violations[name] = out.load_ratio
     products = {}
-    checks = {}
     for name in fs.product_units:
         conns = fs.inlets(name)
         if len(conns) == 1:
@@ -255,10 +310,6 @@ def _result(fs: Flowsheet, rs: RecycleStructure, ps: _Pass, converged: bool, mes
             total = ps.feeds[name]
             products[name] = StreamResult(f"{name} (feed)", "+".join(str(c) for c in conns),
                                           f"{name}.feed", total)
-        prod_unit = fs.units[name]
-        check = getattr(prod_unit, "check", None)
-        if check is not None:
-            checks[name] = check(ps.feeds[name])
     out_tph = sum(p.tph for p in products.values())
     balance = abs(fresh - out_tph) / fresh if fresh > 0 else 0.0
     circ = {c.stream_name: 100.0 * ps.streams[c].tph / fresh if fresh > 0 else float("nan")
