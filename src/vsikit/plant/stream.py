@@ -7,6 +7,7 @@ conserve mass exactly. Water (t/h) rides along for moisture bookkeeping.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -15,6 +16,7 @@ from numpy.typing import ArrayLike, NDArray
 from vsikit.errors import InputError
 from vsikit.psd.distribution import PSD
 from vsikit.psd.grid import SizeGrid
+from vsikit.psd.resample import fraction_below
 
 
 @dataclass(frozen=True, eq=False)
@@ -66,6 +68,7 @@ class Stream:
         The solver's hot path uses it; everything else should call the constructor.
         """
         obj = object.__new__(cls)
+        class_tph.flags.writeable = False  # (so the remembered total stays true)
         object.__setattr__(obj, "grid", grid)
         object.__setattr__(obj, "class_tph", class_tph)
         object.__setattr__(obj, "water_tph", float(water_tph))
@@ -87,8 +90,12 @@ class Stream:
     # ------------------------------------------------------------------ queries
     @property
     def tph(self) -> float:
-        """Total solids mass flow (t/h)."""
-        return float(self.class_tph.sum())
+        """Total solids mass flow (t/h); summed once (the class flows are read-only)."""
+        q: float | None = self.__dict__.get("_tph")
+        if q is None:
+            q = float(self.class_tph.sum())
+            object.__setattr__(self, "_tph", q)
+        return q
 
     @property
     def moisture_pct(self) -> float:
@@ -110,7 +117,17 @@ class Stream:
 
     def percent_below(self, size_mm: float) -> float:
         """Mass % below ``size_mm`` (NaN for an empty stream)."""
-        return self.psd().percent_below(size_mm) if self.tph > 0 else float("nan")
+        return float(self.percents_below((size_mm,))[0])
+
+    def percents_below(self, sizes_mm: Sequence[float]) -> list[float]:
+        """Mass % below each of ``sizes_mm`` (NaN for an empty stream): one passing curve
+        for them all, the arithmetic of :meth:`PSD.percent_below`."""
+        q = self.tph
+        if not q > 0:
+            return [float("nan")] * len(sizes_mm)
+        g = self.grid
+        passing = g.passing(self.class_tph / q)
+        return [100.0 * float(fraction_below(g.sieves, passing, x)) for x in sizes_mm]
 
     # ------------------------------------------------------------------ arithmetic
     def __add__(self, other: Stream) -> Stream:
