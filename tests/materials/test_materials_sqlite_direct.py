@@ -18,7 +18,7 @@ from sqlalchemy.schema import CreateIndex, CreateTable
 from vsikit.breakage.uncertainty import ParameterUncertainty
 from vsikit.errors import InputError
 from vsikit.materials import MaterialDatabase, RockRecord, rock_type_band
-from vsikit.materials.rows import SQLITE_DDL
+from vsikit.materials.rows import CURRENT_VERSION, SQLITE_DDL
 from vsikit.materials.schema import Base
 from vsikit.materials.sqlite_direct import read_records, shown_url, sqlite_file
 from vsikit.materials.use import stored_record, stored_records, stored_rock, stored_rocks
@@ -79,7 +79,7 @@ def test_both_paths_create_the_same_tables_and_rows(tmp_path):
         con = sqlite3.connect(path)
         assert con.execute("PRAGMA journal_mode").fetchone() == ("wal",)
         assert con.execute("SELECT version, description FROM schema_version").fetchall() == \
-            [(5, "created")]
+            [(CURRENT_VERSION, "created")]
         con.close()
 
 
@@ -249,3 +249,18 @@ def test_processes_creating_one_new_file_at_once_seed_it_once(tmp_path, paths):
     assert con.execute("SELECT count(*) FROM rocks").fetchone() == (19,)
     assert con.execute("SELECT count(*) FROM schema_version").fetchone() == (1,)
     con.close()
+
+
+def test_both_paths_read_a_lognormal_rock_alike(tmp_path):
+    from vsikit.materials import RockRecord
+    from vsikit.materials.use import stored_rock
+
+    path = tmp_path / "m.sqlite"
+    strength = {"e50_kj_kg": 3.1, "strength_sd": 0.5, "strength_size_exp": 0.8}
+    with MaterialDatabase.open(path) as db:
+        db.add(RockRecord(name="Log-normal granite", rock_type="granite", f_mat=1.0,
+                          e0_min=15.0, alpha=0.9, strength=strength))
+        by_orm = db.get("Log-normal granite")
+    direct = {r.name: r for r in read_records(_url(path))}["Log-normal granite"]
+    assert direct.as_dict() == by_orm.as_dict() and dict(direct.strength) == strength
+    assert stored_rock("Log-normal granite", db=str(path)).selection == "lognormal"
