@@ -53,6 +53,20 @@ class CubicAppearance:
         x = np.asarray(xi, dtype=float)
         return np.clip(b1 + x * (b2 + x * (b3 + x * b4)), 0.0, 1.0)
 
+    @staticmethod
+    def stacked_cumulative(betas: NDArray[np.float64], xi: NDArray[np.float64]
+                           ) -> NDArray[np.float64]:
+        """:meth:`cumulative` of ``k`` coefficient rows ``betas`` ``(k, 4)`` at once:
+        shape ``(k,) + xi.shape``.
+
+        >>> CubicAppearance.stacked_cumulative(np.array([DEFAULT_BETA]), np.array([0.5]))
+        array([[0.575]])
+        """
+        bb = np.asarray(betas, dtype=float)
+        x = np.asarray(xi, dtype=float)
+        b1, b2, b3, b4 = (bb[:, i].reshape((-1,) + (1,) * x.ndim) for i in range(4))
+        return np.clip(b1 + x * (b2 + x * (b3 + x * b4)), 0.0, 1.0)
+
 
 @dataclass(frozen=True)
 class T10Appearance:

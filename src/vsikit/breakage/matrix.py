@@ -5,11 +5,41 @@ See docs/model.md, "Appearance (progeny) models".
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from vsikit.breakage.appearance import Appearance
 from vsikit.psd.grid import SizeGrid
+
+
+def _relative_sizes(grid: SizeGrid) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
+    """``xi = upper_i / upper_j`` where ``i >= j`` (1 elsewhere) and the lower triangle."""
+    up = grid.upper_mm
+    n = grid.n_classes
+    xi = up[:, None] / up[None, :]
+    lower = np.tril(np.ones((n, n), dtype=bool))
+    return np.where(lower, np.minimum(xi, 1.0), 1.0), lower
+
+
+def _valid_cumulative(raw: NDArray[np.float64], lower: NDArray[np.bool_]) -> NDArray[np.float64]:
+    """``raw`` B values ``(..., n, n)`` made a valid cumulative distribution per column."""
+    n = lower.shape[0]
+    B = np.where(lower, raw, 0.0)
+    idx = np.arange(n)
+    B[..., idx, idx] = 1.0
+    B = np.clip(B, 0.0, 1.0)
+    return np.where(lower, np.minimum.accumulate(np.where(lower, B, 1.0), axis=-2), 0.0)
+
+
+def _fractional(B: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Breakage matrices ``b`` from cumulative ones ``B`` ``(..., n, n)``."""
+    below = np.concatenate([B[..., 1:, :], np.zeros(B.shape[:-2] + (1, B.shape[-1]))],
+                           axis=-2)
+    b = B - below
+    b[..., -1, -1] = 1.0  # the pan cannot get finer
+    return np.tril(np.maximum(b, 0.0))
 
 
 def cumulative_appearance_matrix(grid: SizeGrid, appearance: Appearance) -> NDArray[np.float64]:
@@ -19,14 +49,8 @@ def cumulative_appearance_matrix(grid: SizeGrid, appearance: Appearance) -> NDAr
     entries above the diagonal are 0, and each column is made non-increasing in ``i``
     (finer sieves pass less), so the result is a valid cumulative distribution.
     """
-    up = grid.upper_mm
-    n = grid.n_classes
-    xi = up[:, None] / up[None, :]
-    lower = np.tril(np.ones((n, n), dtype=bool))
-    B = np.where(lower, appearance.cumulative(np.where(lower, np.minimum(xi, 1.0), 1.0)), 0.0)
-    B[np.diag_indices(n)] = 1.0
-    B = np.clip(B, 0.0, 1.0)
-    return np.where(lower, np.minimum.accumulate(np.where(lower, B, 1.0), axis=0), 0.0)
+    xi, lower = _relative_sizes(grid)
+    return _valid_cumulative(appearance.cumulative(xi), lower)
 
 
 def breakage_matrix(grid: SizeGrid, appearance: Appearance) -> NDArray[np.float64]:
@@ -40,11 +64,25 @@ def breakage_matrix(grid: SizeGrid, appearance: Appearance) -> NDArray[np.float6
     >>> bool(np.allclose(b.sum(axis=0), 1.0)), bool(np.allclose(np.triu(b, 1), 0.0))
     (True, True)
     """
-    B = cumulative_appearance_matrix(grid, appearance)
-    below = np.vstack([B[1:], np.zeros((1, grid.n_classes))])
-    b = B - below
-    b[-1, -1] = 1.0  # the pan cannot get finer
-    return np.tril(np.maximum(b, 0.0))
+    return _fractional(cumulative_appearance_matrix(grid, appearance))
+
+
+def stacked_breakage_matrices(grid: SizeGrid,
+                              cumulative: Callable[[NDArray[np.float64]], NDArray[np.float64]]
+                              ) -> NDArray[np.float64]:
+    """:func:`breakage_matrix` of ``k`` appearances at once, ``(k, n, n)``: ``cumulative``
+    maps relative sizes ``xi`` ``(n, n)`` to the ``k`` appearances' ``B(xi)`` ``(k, n, n)``.
+
+    >>> from vsikit.breakage.appearance import CubicAppearance
+    >>> g = SizeGrid.default()
+    >>> betas = np.array([[0.0, 1.5, -0.9, 0.4], [0.1, 1.2, -0.5, 0.2]])
+    >>> bs = stacked_breakage_matrices(g, lambda xi: CubicAppearance.stacked_cumulative(
+    ...     betas, xi))
+    >>> bool(np.array_equal(bs[1], breakage_matrix(g, CubicAppearance(tuple(betas[1])))))
+    True
+    """
+    xi, lower = _relative_sizes(grid)
+    return _fractional(_valid_cumulative(cumulative(xi), lower))
 
 
 def impact_product(

@@ -40,7 +40,7 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.optimize import OptimizeResult, differential_evolution, least_squares
+from scipy.optimize import OptimizeResult, differential_evolution
 from scipy.stats import qmc
 
 from vsikit.breakage.appearance import Appearance, CubicAppearance
@@ -54,6 +54,7 @@ from vsikit.calibration.diagnose import (
     sensitivity_pct,
 )
 from vsikit.calibration.doubling import loose_messages, loose_parameters
+from vsikit.calibration.local_fit import local_fit
 from vsikit.calibration.parameters import (
     APPEARANCE_NAMES,
     DEFAULT_VARY_CUBIC,
@@ -227,12 +228,8 @@ class Calibrator:
     # ------------------------------------------------------------------ search
     def _local(self, prob: Any, z0: NDArray[np.float64],
                max_nfev_per_param: int = 100, tol: float = 1e-8) -> OptimizeResult:
-        lo, hi = prob.space.z_bounds
-        margin = 1e-9 * (hi - lo)
-        z0 = np.clip(z0, lo + margin, hi - margin)
-        return least_squares(prob.residuals, z0, bounds=(lo, hi), method="trf",
-                             diff_step=1e-5, x_scale="jac", ftol=tol, xtol=tol, gtol=tol,
-                             max_nfev=max_nfev_per_param * len(z0))
+        return local_fit(prob.residuals_many, z0, prob.space.z_bounds,
+                         max_nfev=max_nfev_per_param * len(z0), tol=tol)
 
     def _search(self, prob: Any) -> tuple[NDArray[np.float64], int, bool]:
         lo, hi = prob.space.z_bounds
@@ -245,7 +242,8 @@ class Calibrator:
         sampler = qmc.LatinHypercube(d=d, seed=np.random.default_rng(self.seed))
         cand = qmc.scale(sampler.random(self.n_candidates), lo, hi)
         cand = np.vstack([prob.space.start_z()[None, :], cand])
-        scores = np.array([prob.objective(z) for z in cand])
+        res = prob.residuals_many(cand)  # every candidate in one batched evaluation
+        scores = np.einsum("ij,ij->i", res, res)
         order = np.argsort(scores, kind="stable")[: self.n_starts]
         # short local runs from every start, then the two best are run to convergence
         short = sorted((self._local(prob, cand[i], 15, 1e-4) for i in order),

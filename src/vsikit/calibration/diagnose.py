@@ -37,17 +37,19 @@ AT_BOUND_SHARE = 1e-3
 
 
 def jacobian(prob: Any, z: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Central-difference Jacobian of ``prob.residuals`` at ``z`` (kept inside the bounds)."""
+    """Central-difference Jacobian of ``prob.residuals`` at ``z`` (kept inside the bounds),
+    its ``2 d`` stepped vectors in one call of ``prob.residuals_many``."""
     lo, hi = prob.space.z_bounds
-    r0 = prob.residuals(z)
-    jac = np.empty((r0.size, z.size))
-    for k in range(z.size):
-        h = 1e-4 * max(1.0, abs(z[k]))
-        zp, zm = z.copy(), z.copy()
-        zp[k] = min(z[k] + h, hi[k])
-        zm[k] = max(z[k] - h, lo[k])
-        jac[:, k] = (prob.residuals(zp) - prob.residuals(zm)) / (zp[k] - zm[k])
-    return jac
+    z = np.asarray(z, dtype=float)
+    d = z.size
+    h = 1e-4 * np.maximum(1.0, np.abs(z))
+    zp = np.repeat(z[None, :], d, axis=0)
+    zm = zp.copy()
+    idx = np.arange(d)
+    zp[idx, idx] = np.minimum(z + h, hi)
+    zm[idx, idx] = np.maximum(z - h, lo)
+    res = prob.residuals_many(np.vstack([zp, zm]))  # the 2d stepped vectors at once
+    return np.asarray((res[:d] - res[d:]).T / (zp[idx, idx] - zm[idx, idx])[None, :])
 
 
 def laplace_covariance(jac: NDArray[np.float64], res: NDArray[np.float64], dof: int,

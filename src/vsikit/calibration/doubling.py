@@ -30,8 +30,8 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.optimize import least_squares
 
+from vsikit.calibration.local_fit import local_fit
 from vsikit.calibration.parameters import LOG_PARAMS
 
 #: Share of the residual SD a factor-2 change must raise the data RMS by (%-points/%-points).
@@ -84,20 +84,17 @@ def loose_parameters(post: Any, z: NDArray[np.float64], candidates: Sequence[str
             if not lo[i] < zk < hi[i]:
                 continue
 
-            def full(sub: NDArray[np.float64], zk: float = zk, i: int = i,
+            def full(subs: NDArray[np.float64], zk: float = zk, i: int = i,
                      rest: list[int] = rest) -> NDArray[np.float64]:
-                zz = z.copy()
-                zz[i] = zk
-                zz[rest] = sub
+                zz = np.repeat(z[None, :], subs.shape[0], axis=0)
+                zz[:, i] = zk
+                zz[:, rest] = subs
                 return zz
 
-            margin = 1e-9 * (hi[rest] - lo[rest])
-            start = np.clip(z[rest], lo[rest] + margin, hi[rest] - margin)
-            fit = least_squares(lambda s, full=full: post.residuals(full(s)), start,
-                                bounds=(lo[rest], hi[rest]), method="trf", diff_step=1e-5,
-                                x_scale="jac", ftol=1e-6, xtol=1e-6, gtol=1e-6,
-                                max_nfev=max_nfev_per_param * len(rest))
-            rms = data_rms_pct(post.prob.residuals, full(np.asarray(fit.x)))
+            fit = local_fit(lambda subs, full=full: post.residuals_many(full(subs)), z[rest],
+                            (lo[rest], hi[rest]), max_nfev=max_nfev_per_param * len(rest),
+                            tol=1e-6)
+            rms = data_rms_pct(post.prob.residuals, full(np.asarray(fit.x)[None, :])[0])
             if within_noise(base, rms, sd_pct):
                 out[k] = (factor, rms, base, sd_pct)
                 break

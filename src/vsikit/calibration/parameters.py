@@ -199,6 +199,25 @@ class ParameterSpace:
             out["beta4"] = 1.0 - out["beta1"] - out["beta2"] - out["beta3"]
         return out
 
+    def values_many(self, zs: NDArray[np.float64]) -> dict[str, NDArray[np.float64]]:
+        """:meth:`values` of every row of ``zs`` ``(k, d)``: each parameter's ``(k,)`` array
+        (held ones repeated), the same numbers row by row.
+
+        >>> sp = ParameterSpace.build(["f_mat", "alpha"], "cubic")
+        >>> v = sp.values_many(np.array([[0.0, 0.9], [np.log(2.0), 1.0]]))
+        >>> v["f_mat"].round(3).tolist(), v["beta4"].shape
+        ([1.0, 2.0], (2,))
+        """
+        zs = np.atleast_2d(np.asarray(zs, dtype=float))
+        k = zs.shape[0]
+        held = np.repeat(np.array([list(self.fixed.values())], dtype=float), k, axis=0)
+        out = dict(zip(self.fixed, held.T, strict=True))
+        for j, n in enumerate(self.names):
+            out[n] = np.exp(zs[:, j]) if n in LOG_PARAMS else zs[:, j].copy()
+        if self.beta_sum_one:
+            out["beta4"] = 1.0 - out["beta1"] - out["beta2"] - out["beta3"]
+        return out
+
     def natural_stderr(self, z: NDArray[np.float64],
                        se_z: NDArray[np.float64]) -> dict[str, float]:
         """Standard errors in natural units (delta method through the transform)."""

@@ -132,6 +132,7 @@ class CalibrationProblem:
         self.masks = (self.measured_pct < FULL_PASSING_PCT) | (feed_pct < FULL_PASSING_PCT)
         self.fine_masks = self.masks & (grid.sieves < FINE_LIMIT_MM)[None, :]
         self.n_residuals = int(self.masks.sum() + self.fine_masks.sum())
+        self._batched: Any = None  # the batched model, built on first use (False: none)
 
     def crusher(self, values: dict[str, float], rotor_radius_m: float,
                 tip_speed_m_s: float = 70.0) -> VSICrusher:
@@ -152,6 +153,27 @@ class CalibrationProblem:
             out[idx] = 100.0 * self.grid.passing(frac)
         self.n_evaluations += 1
         return out
+
+    def simulated_pct_many(self, zs: NDArray[np.float64]) -> NDArray[np.float64]:
+        """:meth:`simulated_pct` of every row of ``zs`` ``(k, d)``: ``(k, n_cuts, n_sieves)``,
+        in one array expression where the model allows it (:mod:`.batched`)."""
+        zs = np.atleast_2d(np.asarray(zs, dtype=float))
+        if self._batched is None:
+            from vsikit.calibration.batched import BatchedModel
+
+            self._batched = BatchedModel.build(self) or False
+        if self._batched is False:
+            return np.array([self.simulated_pct(z) for z in zs])
+        self.n_evaluations += zs.shape[0]
+        return self._batched.simulated_pct(zs)
+
+    def residuals_many(self, zs: NDArray[np.float64]) -> NDArray[np.float64]:
+        """:meth:`residuals` of every row of ``zs`` ``(k, d)``: ``(k, n_residuals)``."""
+        sim = self.simulated_pct_many(zs)
+        meas = self.measured_pct[None]
+        return np.concatenate([(sim - meas)[:, self.masks],
+                               self.fine_weight * fine_rows(sim[:, self.fine_masks],
+                                                            meas[:, self.fine_masks])], axis=1)
 
     def residual_matrix(self, z: NDArray[np.float64]) -> NDArray[np.float64]:
         """Simulated minus measured passing (%-points) per cut and sieve; 0 off the masks."""
@@ -224,6 +246,15 @@ class Posterior:
         if self.prior is None:
             return r
         return np.concatenate([r, self.prior.rows(self.space.names, z, self.sigma_pct)])
+
+    def residuals_many(self, zs: NDArray[np.float64]) -> NDArray[np.float64]:
+        """:meth:`residuals` of every row of ``zs`` ``(k, d)``: ``(k, n_rows)``."""
+        zs = np.atleast_2d(np.asarray(zs, dtype=float))
+        r = self.prob.residuals_many(zs)
+        if self.prior is None:
+            return r
+        return np.concatenate([r, self.prior.rows(self.space.names, zs, self.sigma_pct)],
+                              axis=1)
 
     def objective(self, z: NDArray[np.float64]) -> float:
         r = self.residuals(z)

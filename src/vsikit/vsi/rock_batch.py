@@ -25,7 +25,7 @@ Examples
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -50,6 +50,63 @@ def _batchable(vsis: Sequence[VSICrusher]) -> bool:
                 or v.rock.convention != first.rock.convention):
             return False
     return True
+
+
+def stream_path(vsi: VSICrusher) -> bool:
+    """Whether ``vsi`` takes the stream-wide progeny path: no per-impact t-family, no
+    surface breakage, no energy-dependent appearance (what :func:`stream_products` and
+    the batched path of :func:`products_of_machines` compute)."""
+    app: Any = vsi.appearance_model
+    return not (vsi.per_impact_progeny or hasattr(app, "at_energy"))
+
+
+def stream_products(template: VSICrusher, grid: SizeGrid, feeds: ArrayLike,
+                    tip_speeds_m_s: ArrayLike, rock_values: Mapping[str, ArrayLike],
+                    breakage_matrices: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Product class fractions ``(k, m, n)`` of ``k`` variants of ``template``: the feeds
+    ``(m, n)`` (one per tip speed, m/s, or one ``(n,)`` shared) through the template with
+    its rock's Eq. 1 values replaced by row ``j`` of ``rock_values`` (``f_mat``,
+    ``e0_min``, ``alpha``: ``(k,)`` arrays, absent names keep the template's) and its
+    breakage matrix by ``breakage_matrices[j]`` ``(k, n, n)``.
+
+    Row ``j`` is what ``product_fractions`` of that machine gives (to rounding); the
+    template must take the stream-wide path (:func:`stream_path`) and its energy source,
+    rotor, impacts and energy convention are every variant's. Energies are computed once.
+
+    >>> from vsikit.breakage import RockParameters
+    >>> from vsikit.psd import RosinRammler, SizeGrid
+    >>> g = SizeGrid.default()
+    >>> feed = RosinRammler(8.0, 1.3).to_psd(g).fractions
+    >>> vsi = VSICrusher(0.255, 70.0, RockParameters(1.0, 15.45, 0.85))
+    >>> b = np.broadcast_to(vsi.breakage_matrix(g), (2, 16, 16))
+    >>> p = stream_products(vsi, g, feed, [60.0, 70.0], {"f_mat": [0.5, 2.0]}, b)
+    >>> one = VSICrusher(0.255, 70.0, RockParameters(2.0, 15.45, 0.85)).product_fractions(
+    ...     g, feed, [60.0, 70.0])
+    >>> p.shape, bool(np.max(np.abs(p[1] - one)) < 1e-15)
+    ((2, 2, 16), True)
+    """
+    if not stream_path(template):
+        raise ValueError("stream_products needs a machine on the stream-wide progeny path")
+    v = np.atleast_1d(np.asarray(tip_speeds_m_s, dtype=float))
+    f = np.broadcast_to(np.asarray(feeds, dtype=float), (v.size, grid.n_classes))
+    big_b = np.asarray(breakage_matrices, dtype=float)
+    k = big_b.shape[0]
+    energies, weights = template.energy_source.class_energies(grid, v,
+                                                              template.rotor_radius_m)
+    rock = template.rock
+    conv = rock.energy_convention
+    col = {n: np.broadcast_to(np.asarray(rock_values.get(n, getattr(rock, n)), dtype=float),
+                              (k,))[:, None, None, None] for n in ("f_mat", "e0_min", "alpha")}
+    x = grid.representative_m[None, None, :, None]
+    big_m = np.swapaxes(big_b, 1, 2) - np.eye(grid.n_classes)  # M = b^T - I per variant
+    p = f[None]
+    for i in range(template.impacts):
+        e = scaled_energies(energies, template.later_impact_energy_ratio**i)
+        s_q = selection(x, e[None], col["f_mat"], col["e0_min"], col["alpha"],
+                        size_unit_m=conv.size_unit_m, energy_unit_j_kg=conv.energy_unit_j_kg)
+        s = np.sum(weights[None] * s_q, axis=-1)  # (k, m, n)
+        p = p + np.matmul(s * p, big_m)  # p' = p + (S p) M
+    return np.asarray(np.broadcast_to(p, (k, v.size, grid.n_classes)))
 
 
 def products_of_machines(vsis: Sequence[VSICrusher], grid: SizeGrid, feed_fractions: ArrayLike,

@@ -1,0 +1,126 @@
+"""The calibration model for many parameter vectors at once.
+
+A search asks for the residuals of many vectors ``z`` together: a forward-difference
+Jacobian (the point and one step per parameter), the start candidates, the doubling
+check's refits. :class:`BatchedModel` gives the simulated % passing of ``k`` vectors in
+one array expression per group of cuts (same rotor, cascade and chamber mode): the
+cuts' impact energies are the same for every vector, Eq. 1 is evaluated for all
+vectors at once and each vector keeps its own breakage matrix
+(:func:`vsikit.vsi.rock_batch.stream_products`); the cubic's matrices are built
+stacked (:func:`vsikit.breakage.matrix.stacked_breakage_matrices`), any other
+appearance once per distinct value. The numbers are the vector-by-vector ones to
+rounding (``tests/calibration/test_batched_model.py``).
+
+Only the stream-wide progeny path batches this way: a rock with its own t-family per
+impact or surface breakage, an energy-dependent appearance, a cascade or an anvil
+chamber have :meth:`BatchedModel.build` return ``None``, and the problem evaluates such
+vectors one by one. Nothing here names a fitted parameter beyond what the model reads:
+the Eq. 1 values the rock takes and the appearance's own values, whichever of them the
+parameter space varies.
+
+Examples
+--------
+>>> from vsikit.psd import RosinRammler
+>>> from vsikit.breakage import RockParameters
+>>> from vsikit.calibration import Calibrator, synthetic_cuts
+>>> cuts = synthetic_cuts(RockParameters(0.4, 17.0, 0.88), RosinRammler(6.0, 1.2).to_psd(),
+...                       [60.0, 80.0], noise_pct=0.0, seed=1)
+>>> prob = Calibrator().problem(cuts)
+>>> zs = prob.space.start_z() + np.array([[0.0] * 5, [0.1, 0.0, 0.0, 0.0, 0.0]])
+>>> many = prob.simulated_pct_many(zs)
+>>> bool(np.max(np.abs(many[1] - prob.simulated_pct(zs[1]))) < 1e-10)
+True
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from vsikit.breakage.appearance import CubicAppearance
+from vsikit.breakage.matrix import breakage_matrix, stacked_breakage_matrices
+from vsikit.calibration.parameters import CUBIC_NAMES, SELECTION_NAMES
+from vsikit.psd.grid import SizeGrid
+from vsikit.vsi.crusher import VSICrusher
+from vsikit.vsi.rock_batch import stream_path, stream_products
+
+#: Vectors per array expression (bounds the temporaries: 64 x cuts x classes x energies).
+CHUNK = 64
+
+
+@dataclass(frozen=True)
+class _Group:
+    """Cuts sharing a machine: their template crusher, row indices, feeds and speeds."""
+
+    template: VSICrusher
+    rows: tuple[int, ...]
+    feeds: NDArray[np.float64]
+    speeds: NDArray[np.float64]
+
+
+class BatchedModel:
+    """Simulated % passing ``(k, n_cuts, n_sieves)`` of ``k`` parameter vectors.
+
+    Build it with :meth:`build` from a problem; ``None`` means the problem's model does
+    not batch (see the module notes).
+    """
+
+    def __init__(self, prob: Any, groups: Sequence[_Group]) -> None:
+        self.prob = prob
+        self.grid: SizeGrid = prob.grid
+        self.groups = tuple(groups)
+        self._b: dict[tuple[float, ...], NDArray[np.float64]] = {}
+
+    @classmethod
+    def build(cls, prob: Any) -> BatchedModel | None:
+        """The batched model of ``prob`` (a
+        :class:`~vsikit.calibration.problem.CalibrationProblem`), or ``None``."""
+        values = prob.space.values(prob.space.start_z())
+        groups = []
+        for r, chamber, idx, feeds, speeds in prob._groups:
+            if not chamber.is_full_rotor_rock:
+                return None
+            template = prob.crusher(values, r)
+            if not stream_path(template) or template.appearance is None:
+                return None
+            groups.append(_Group(template, tuple(idx), feeds, speeds))
+        return cls(prob, groups)
+
+    def _matrices(self, values: Mapping[str, NDArray[np.float64]], k: int
+                  ) -> NDArray[np.float64]:
+        """The breakage matrix ``(k, n, n)`` of each vector's appearance."""
+        appearance = self.prob.appearance
+        if appearance == "cubic":
+            betas = np.column_stack([values[n] for n in CUBIC_NAMES])
+            return stacked_breakage_matrices(
+                self.grid, lambda xi: CubicAppearance.stacked_cumulative(betas, xi))
+        from vsikit.calibration.problem import rock_and_appearance
+
+        names = sorted(n for n in values if n not in SELECTION_NAMES)
+        out = np.empty((k, self.grid.n_classes, self.grid.n_classes))
+        for j in range(k):
+            key = tuple(float(values[n][j]) for n in names)
+            if key not in self._b:
+                _rock, app = rock_and_appearance({n: float(values[n][j]) for n in values},
+                                                 appearance)
+                self._b[key] = breakage_matrix(self.grid, app)  # type: ignore[arg-type]
+            out[j] = self._b[key]
+        return out
+
+    def simulated_pct(self, zs: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Simulated cumulative % passing, ``(k, n_cuts, n_sieves)``, of the rows of ``zs``."""
+        zs = np.atleast_2d(np.asarray(zs, dtype=float))
+        out = np.empty((zs.shape[0],) + self.prob.measured_pct.shape)
+        for c0 in range(0, zs.shape[0], CHUNK):
+            chunk = zs[c0:c0 + CHUNK]
+            values = self.prob.space.values_many(chunk)
+            bs = self._matrices(values, chunk.shape[0])
+            rock = {n: values[n] for n in SELECTION_NAMES}
+            for g in self.groups:
+                frac = stream_products(g.template, self.grid, g.feeds, g.speeds, rock, bs)
+                out[c0:c0 + chunk.shape[0], list(g.rows)] = 100.0 * self.grid.passing(frac)
+        return out

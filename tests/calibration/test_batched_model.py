@@ -1,0 +1,84 @@
+"""The batched residuals and Jacobians of a calibration give the one-vector-at-a-time
+numbers, and the batched local fit follows scipy's own finite-difference path."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.optimize import least_squares
+
+from vsikit.breakage import RockParameters
+from vsikit.calibration import BeltCut, Calibrator, synthetic_cuts
+from vsikit.calibration.batched import BatchedModel
+from vsikit.calibration.local_fit import forward_jacobian, local_fit
+from vsikit.calibration.problem import CalibrationProblem, Posterior
+from vsikit.psd import RosinRammler
+
+ROCK = RockParameters(0.5, 18.0, 0.9)
+FEED = RosinRammler(7.0, 1.1).to_psd()
+
+
+def _cuts(speeds: tuple[float, ...] = (60.0, 70.0, 80.0), **kw: object) -> list[BeltCut]:
+    return synthetic_cuts(ROCK, FEED, list(speeds), noise_pct=0.5, seed=3, **kw)  # type: ignore[arg-type]
+
+
+def _random_z(prob: CalibrationProblem, k: int, seed: int = 0) -> np.ndarray:
+    lo, hi = prob.space.z_bounds
+    return lo + (hi - lo) * np.random.default_rng(seed).uniform(size=(k, lo.size))
+
+
+@pytest.mark.parametrize(("appearance", "impacts"), [("cubic", 1), ("cubic", 2), ("t10", 1)])
+def test_batched_residuals_are_the_one_by_one_residuals(appearance: str, impacts: int) -> None:
+    cuts = _cuts()
+    # a second rotor radius: two groups of cuts, each its own array expression
+    cuts = cuts + [BeltCut(c.tip_speed_m_s, 0.3, c.feed, c.product, c.label + " r2")
+                   for c in cuts[:1]]
+    cal = Calibrator(appearance=appearance, impacts=impacts)
+    prob = cal.problem(cuts)
+    zs = _random_z(prob, 70)  # more than one chunk
+    many = prob.residuals_many(zs)
+    assert isinstance(prob._batched, BatchedModel)
+    one = np.array([prob.residuals(z) for z in zs])
+    assert many.shape == one.shape == (70, prob.n_residuals)
+    assert np.max(np.abs(many - one)) < 1e-9
+    post = Posterior(prob, cal.prior, 0.8)
+    assert np.max(np.abs(post.residuals_many(zs[:3])[1] - post.residuals(zs[1]))) < 1e-9
+
+
+def test_models_that_do_not_batch_go_vector_by_vector() -> None:
+    cuts = _cuts()
+    prob = Calibrator(appearance="vsi").problem(cuts)
+    zs = _random_z(prob, 3)
+    many = prob.residuals_many(zs)
+    assert prob._batched is False
+    assert np.array_equal(many[2], prob.residuals(zs[2]))
+    cascade = [BeltCut(c.tip_speed_m_s, c.rotor_radius_m, c.feed, c.product, c.label,
+                       cascade_pct=10.0) for c in cuts]
+    prob = Calibrator().problem(cascade)
+    assert np.array_equal(prob.residuals_many(zs[:1, :5])[0], prob.residuals(zs[0, :5]))
+    assert prob._batched is False
+
+
+def test_forward_jacobian_is_a_forward_difference_inside_the_bounds() -> None:
+    lo, hi = np.zeros(2), np.array([1.0, 2.0])
+
+    def many(zs: np.ndarray) -> np.ndarray:
+        return np.column_stack([zs[:, 0] ** 2, np.sin(zs[:, 1]) * zs[:, 0]])
+
+    for z in (np.array([0.5, 1.0]), np.array([1.0, 2.0]), np.array([0.0, 0.0])):
+        jac = forward_jacobian(many, z, many(z[None])[0], (lo, hi))
+        exact = np.array([[2 * z[0], 0.0], [np.sin(z[1]), z[0] * np.cos(z[1])]])
+        assert np.allclose(jac, exact, atol=1e-4)
+
+
+def test_local_fit_follows_scipys_two_point_path() -> None:
+    prob = Calibrator().problem(_cuts((60.0, 80.0)))
+    post = Posterior(prob, Calibrator().prior, 1.0)
+    lo, hi = prob.space.z_bounds
+    z0 = prob.space.start_z()
+    ours = local_fit(post.residuals_many, z0, (lo, hi), max_nfev=75, tol=1e-6)
+    theirs = least_squares(post.residuals, z0, bounds=(lo, hi), method="trf", diff_step=1e-5,
+                           x_scale="jac", ftol=1e-6, xtol=1e-6, gtol=1e-6, max_nfev=75)
+    assert ours.nfev == theirs.nfev
+    assert np.max(np.abs(ours.x - theirs.x)) < 1e-9
+    assert ours.cost == pytest.approx(theirs.cost, rel=1e-12)
