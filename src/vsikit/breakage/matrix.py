@@ -35,7 +35,7 @@ def _valid_cumulative(raw: NDArray[np.float64], lower: NDArray[np.bool_]) -> NDA
 
 def _fractional(B: NDArray[np.float64]) -> NDArray[np.float64]:
     """Breakage matrices ``b`` from cumulative ones ``B`` ``(..., n, n)``."""
-    below = np.concatenate([B[..., 1:, :], np.zeros(B.shape[:-2] + (1, B.shape[-1]))],
+    below = np.concatenate([B[..., 1:, :], np.zeros((*B.shape[:-2], 1, B.shape[-1]))],
                            axis=-2)
     b = B - below
     b[..., -1, -1] = 1.0  # the pan cannot get finer

@@ -114,7 +114,7 @@ class BatchedModel:
     def simulated_pct(self, zs: NDArray[np.float64]) -> NDArray[np.float64]:
         """Simulated cumulative % passing, ``(k, n_cuts, n_sieves)``, of the rows of ``zs``."""
         zs = np.atleast_2d(np.asarray(zs, dtype=float))
-        out = np.empty((zs.shape[0],) + self.prob.measured_pct.shape)
+        out = np.empty((zs.shape[0], *self.prob.measured_pct.shape))
         for c0 in range(0, zs.shape[0], CHUNK):
             chunk = zs[c0:c0 + CHUNK]
             values = self.prob.space.values_many(chunk)

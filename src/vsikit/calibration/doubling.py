@@ -91,9 +91,12 @@ def loose_parameters(post: Any, z: NDArray[np.float64], candidates: Sequence[str
                 zz[:, rest] = subs
                 return zz
 
-            fit = local_fit(lambda subs, full=full: post.residuals_many(full(subs)), z[rest],
-                            (lo[rest], hi[rest]), max_nfev=max_nfev_per_param * len(rest),
-                            tol=1e-6)
+            def refit(subs: NDArray[np.float64], full: Callable[..., NDArray[np.float64]]
+                      = full) -> NDArray[np.float64]:
+                return np.asarray(post.residuals_many(full(subs)))
+
+            fit = local_fit(refit, z[rest], (lo[rest], hi[rest]),
+                            max_nfev=max_nfev_per_param * len(rest), tol=1e-6)
             rms = data_rms_pct(post.prob.residuals, full(np.asarray(fit.x)[None, :])[0])
             if within_noise(base, rms, sd_pct):
                 out[k] = (factor, rms, base, sd_pct)
