@@ -14,8 +14,7 @@ of ``d + 1``. Nothing here knows which parameters are fitted.
 Examples
 --------
 >>> import numpy as np
->>> target = np.array([1.0, 2.0, 3.0])
->>> many = lambda zs: np.column_stack([zs[:, 0] - target, zs[:, 1] * zs[:, 0] - 2.0])
+>>> many = lambda zs: np.column_stack([zs[:, 0] - 2.0, zs[:, 1] * zs[:, 0] - 2.0])
 >>> fit = local_fit(many, np.array([0.5, 0.5]), (np.zeros(2), np.full(2, 5.0)))
 >>> [round(float(v), 4) for v in fit.x]
 [2.0, 1.0]
