@@ -4,8 +4,9 @@ same objective.
 The calibrator minimises a MAP objective: thesis Eq. 3 over the training cuts (with the
 fine sieves' log-ratio rows) plus the prior's rows, weighted with the residual SD it
 estimates before its last refinement. Differential evolution (scipy defaults, polished)
-minimises exactly that function (the calibrator's own :class:`Posterior` at the weight of
-its last local run, same varied parameters, bounds and transform), and both optima are
+minimises exactly that function (the calibrator's own :class:`Posterior` at the prior
+weight and the fine rows' weight of its last local run, same varied parameters, bounds
+and transform), and both optima are
 printed as values of it: the calibrator's should be equal or lower. Also printed: the
 fastest of the calibrator's runs (a shared machine: the least disturbed run). Target:
 each site's fit in under 1 s (the whole ``vsikit calibrate`` command is timed by
@@ -56,9 +57,12 @@ def bench(site_file: Path) -> float:
         times.append(time.perf_counter() - t0)
     assert cal is not None and cal.result_ is not None
     t_cal = min(times)
-    post = last[-1]  # the objective of the calibrator's last local run
-    sigma = post.sigma_pct
-    objective = Posterior(cal.problem(train, cal.result_.varied), cal.prior, sigma).objective
+    post = last[-1]  # the objective of the calibrator's last local run, exactly as it ran:
+    sigma = post.sigma_pct  # its prior weight and the fine rows' weight (fine_weight)
+    weight = post.prob.fine_weight
+    same = Posterior(cal.problem(train, cal.result_.varied), cal.prior, sigma)
+    same.prob.fine_weight = weight
+    objective = same.objective
     lo, hi = post.space.z_bounds
     de_times, de_res = [], None
     for _ in range(REPEATS_DE):
@@ -69,7 +73,8 @@ def bench(site_file: Path) -> float:
     t_de = min(de_times)
     f_cal = objective(np.asarray(cal.result_.z))
     print(f"site: {site.name} ({len(train)} training cuts, {len(lo)} parameters; MAP "
-          f"objective = Eq. 3 + prior rows at residual SD {sigma:.3f} %-pt)")
+          f"objective = Eq. 3 with the fine rows weighted {weight:.4f} + prior rows at "
+          f"residual SD {sigma:.3f} %-pt)")
     print(f"  vsikit Calibrator: fastest {t_cal:.3f} s of {REPEATS_CAL}, MAP objective "
           f"{f_cal:.6f}, {cal.result_.n_evaluations} evaluations (target < 1 s: "
           f"{'met' if t_cal < 1.0 else 'NOT met'})")

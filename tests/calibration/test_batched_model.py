@@ -10,7 +10,7 @@ from scipy.optimize import least_squares
 from vsikit.breakage import RockParameters
 from vsikit.calibration import BeltCut, Calibrator, synthetic_cuts
 from vsikit.calibration.batched import BatchedModel
-from vsikit.calibration.local_fit import forward_jacobian, local_fit
+from vsikit.calibration.local_fit import central_jacobian, local_fit
 from vsikit.calibration.problem import CalibrationProblem, Posterior
 from vsikit.psd import RosinRammler
 
@@ -59,26 +59,40 @@ def test_models_that_do_not_batch_go_vector_by_vector() -> None:
     assert prob._batched is False
 
 
-def test_forward_jacobian_is_a_forward_difference_inside_the_bounds() -> None:
+def test_central_jacobian_is_a_central_difference_inside_the_bounds() -> None:
     lo, hi = np.zeros(2), np.array([1.0, 2.0])
 
     def many(zs: np.ndarray) -> np.ndarray:
         return np.column_stack([zs[:, 0] ** 2, np.sin(zs[:, 1]) * zs[:, 0]])
 
     for z in (np.array([0.5, 1.0]), np.array([1.0, 2.0]), np.array([0.0, 0.0])):
-        jac = forward_jacobian(many, z, many(z[None])[0], (lo, hi))
+        jac = central_jacobian(many, z, (lo, hi), 1e-5)
         exact = np.array([[2 * z[0], 0.0], [np.sin(z[1]), z[0] * np.cos(z[1])]])
         assert np.allclose(jac, exact, atol=1e-4)
 
 
-def test_local_fit_follows_scipys_two_point_path() -> None:
-    prob = Calibrator().problem(_cuts((60.0, 80.0)))
-    post = Posterior(prob, Calibrator().prior, 1.0)
-    lo, hi = prob.space.z_bounds
-    z0 = prob.space.start_z()
-    ours = local_fit(post.residuals_many, z0, (lo, hi), max_nfev=75, tol=1e-6)
-    theirs = least_squares(post.residuals, z0, bounds=(lo, hi), method="trf", diff_step=1e-5,
-                           x_scale="jac", ftol=1e-6, xtol=1e-6, gtol=1e-6, max_nfev=75)
-    assert ours.nfev == theirs.nfev
-    assert np.max(np.abs(ours.x - theirs.x)) < 1e-9
-    assert ours.cost == pytest.approx(theirs.cost, rel=1e-12)
+def test_local_fit_holds_a_bound_the_optimum_lies_beyond() -> None:
+    def many(zs: np.ndarray) -> np.ndarray:  # optimum (2, -1) outside the box [0, 3]^2
+        return np.column_stack([zs[:, 0] - 2.0, 3.0 * (zs[:, 1] + 1.0), zs[:, 0] * zs[:, 1]])
+
+    fit = local_fit(many, np.array([2.5, 2.5]), (np.zeros(2), np.full(2, 3.0)), tol=1e-12)
+    assert fit.success and fit.x[1] == 0.0
+    assert fit.x[0] == pytest.approx(2.0, abs=1e-8)
+    assert fit.cost == pytest.approx(0.5 * 9.0, rel=1e-12)
+
+
+def test_local_fit_reaches_scipys_optimum_of_a_calibration() -> None:
+    """On the model's kinked objective the batched fit ends no worse than trust-region
+    reflective least squares with scipy's own finite differences."""
+    for speeds in ((60.0, 80.0), (55.0, 70.0, 85.0)):
+        prob = Calibrator().problem(_cuts(speeds))
+        post = Posterior(prob, Calibrator().prior, 1.0)
+        lo, hi = prob.space.z_bounds
+        z0 = prob.space.start_z()
+        ours = local_fit(post.residuals_many, z0, (lo, hi), max_iterations=50, tol=1e-9)
+        theirs = least_squares(post.residuals, z0, bounds=(lo, hi), method="trf",
+                               diff_step=1e-5, x_scale="jac", ftol=1e-9, xtol=1e-9,
+                               gtol=1e-9, max_nfev=500)
+        assert np.all((ours.x >= lo) & (ours.x <= hi))
+        assert ours.cost <= theirs.cost * (1 + 1e-9)
+        assert ours.cost == pytest.approx(0.5 * post.objective(ours.x), rel=1e-12)

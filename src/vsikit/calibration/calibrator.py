@@ -40,7 +40,6 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.optimize import OptimizeResult, differential_evolution
 from scipy.stats import qmc
 
 from vsikit.breakage.appearance import Appearance, CubicAppearance
@@ -54,7 +53,7 @@ from vsikit.calibration.diagnose import (
     sensitivity_pct,
 )
 from vsikit.calibration.doubling import loose_messages, loose_parameters
-from vsikit.calibration.local_fit import local_fit
+from vsikit.calibration.local_fit import LocalFit, local_fit
 from vsikit.calibration.parameters import (
     APPEARANCE_NAMES,
     DEFAULT_VARY_CUBIC,
@@ -227,14 +226,16 @@ class Calibrator:
 
     # ------------------------------------------------------------------ search
     def _local(self, prob: Any, z0: NDArray[np.float64],
-               max_nfev_per_param: int = 100, tol: float = 1e-8) -> OptimizeResult:
+               max_iterations: int = 50, tol: float = 1e-8) -> LocalFit:
         return local_fit(prob.residuals_many, z0, prob.space.z_bounds,
-                         max_nfev=max_nfev_per_param * len(z0), tol=tol)
+                         max_iterations=max_iterations, tol=tol)
 
     def _search(self, prob: Any) -> tuple[NDArray[np.float64], int, bool]:
         lo, hi = prob.space.z_bounds
         d = len(prob.space.names)
         if self.optimizer == "de":
+            from scipy.optimize import differential_evolution  # only here: a slow import
+
             de = differential_evolution(prob.objective, list(zip(lo, hi, strict=True)),
                                         seed=self.seed, polish=False, tol=1e-6, maxiter=150)
             res = self._local(prob, np.asarray(de.x))
@@ -246,11 +247,11 @@ class Calibrator:
         scores = np.einsum("ij,ij->i", res, res)
         order = np.argsort(scores, kind="stable")[: self.n_starts]
         # short local runs from every start, then the two best are run to convergence
-        short = sorted((self._local(prob, cand[i], 15, 1e-4) for i in order),
+        short = sorted((self._local(prob, cand[i], 10, 1e-4) for i in order),
                        key=lambda r: float(r.cost))
-        best: OptimizeResult | None = None
+        best: LocalFit | None = None
         for r in short[:2]:
-            res = self._local(prob, np.asarray(r.x), 50, 1e-7)
+            res = self._local(prob, np.asarray(r.x), 50, 1e-9)
             if best is None or res.cost < best.cost - 1e-12:
                 best = res
         assert best is not None

@@ -58,7 +58,7 @@ def _z_of(name: str, value: float) -> float:
 
 def loose_parameters(post: Any, z: NDArray[np.float64], candidates: Sequence[str],
                      values: Mapping[str, float], sd_pct: float,
-                     max_nfev_per_param: int = 30) -> dict[str, tuple[float, ...]]:
+                     max_iterations: int = 30) -> dict[str, tuple[float, ...]]:
     """The ``candidates`` a factor-2 change leaves within the noise, with the factor, the
     refit's data RMS, the MAP's and the residual SD (%-points) that showed it.
 
@@ -96,7 +96,7 @@ def loose_parameters(post: Any, z: NDArray[np.float64], candidates: Sequence[str
                 return np.asarray(post.residuals_many(full(subs)))
 
             fit = local_fit(refit, z[rest], (lo[rest], hi[rest]),
-                            max_nfev=max_nfev_per_param * len(rest), tol=1e-6)
+                            max_iterations=max_iterations, tol=1e-6)
             rms = data_rms_pct(post.prob.residuals, full(np.asarray(fit.x)[None, :])[0])
             if within_noise(base, rms, sd_pct):
                 out[k] = (factor, rms, base, sd_pct)

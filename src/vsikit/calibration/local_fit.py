@@ -1,15 +1,14 @@
 """Bounded local least squares on a batched residual function.
 
-Every search of the calibrator (the multistart's local runs, the refinement, the doubling
-check's refits) is ``scipy.optimize.least_squares`` (trust-region reflective,
-``x_scale="jac"``) on residuals that can be evaluated for many vectors at once
-(``residuals_many``: ``(k, d)`` to ``(k, n_rows)``, :mod:`vsikit.calibration.batched`).
-The Jacobian is a forward difference with the steps scipy's ``"2-point"`` scheme takes
-for a relative step ``diff_step`` (``h = diff_step |z|``, turned back inside the bounds),
-but its ``d`` stepped vectors are one batched evaluation, and the point's own residuals
-are the ones the search has just computed. The search therefore follows the path it
-followed with scipy's own differences, at about two model calls per iteration instead
-of ``d + 1``. Nothing here knows which parameters are fitted.
+Every local search of the calibrator (the multistart's runs, the refinement, the doubling
+check's refits) minimises ``r(z) @ r(z)`` over a box, with residuals that can be
+evaluated for many vectors at once (``residuals_many``: ``(k, d)`` to ``(k, n_rows)``,
+:mod:`vsikit.calibration.batched`). :func:`local_fit` is a Gauss-Newton method built on
+that: at each iteration one call evaluates the ``2 d`` vectors of a central-difference
+Jacobian, and one call evaluates a set of trial steps (multiples of the Gauss-Newton
+step and Marquardt-damped steps), of which the best is kept. So an iteration costs two
+model calls whatever ``d`` is, and a poor step length or damping costs no extra
+iteration. It needs numpy only. Nothing here knows which parameters are fitted.
 
 Examples
 --------
@@ -23,87 +22,110 @@ Examples
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Any
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.optimize import OptimizeResult, least_squares
 
 #: Residuals of many vectors: ``(k, d)`` to ``(k, n_rows)``.
 ManyResiduals = Callable[[NDArray[np.float64]], NDArray[np.float64]]
 
-#: Relative step of the forward differences (as ``least_squares``'s ``diff_step``).
-DIFF_STEP = 1e-5
+#: Relative steps of the central-difference Jacobians, coarse first (see :func:`local_fit`).
+JACOBIAN_STEPS = (1e-3, 1e-4, 1e-5, 1e-6)
+#: Multiples of the Gauss-Newton step tried at each iteration.
+GN_MULTIPLES = (2.0, 1.0, 0.5, 0.25)
+#: Marquardt dampings (times each parameter's own curvature) tried at each iteration.
+DAMPINGS = (1e-4, 1e-3, 1e-2, 1e-1, 1.0, 10.0)
 
 
-def forward_steps(z: NDArray[np.float64], lo: NDArray[np.float64], hi: NDArray[np.float64],
-                  rel_step: float = DIFF_STEP) -> NDArray[np.float64]:
-    """The forward-difference steps of scipy's ``"2-point"`` scheme with relative step
-    ``rel_step`` at ``z``: ``rel_step sign(z) |z|`` (the default step where that rounds
-    to nothing), reversed where it would leave the bounds and the other side has room,
-    else the distance to the farther bound.
-
-    >>> forward_steps(np.array([1.0, 0.0, 2.0]), np.zeros(3), np.array([2.0, 1.0, 2.0]))
-    array([ 1.00000000e-05,  1.49011612e-08, -2.00000000e-05])
-    """
-    z = np.asarray(z, dtype=float)
-    sign = (z >= 0).astype(float) * 2 - 1
-    h = rel_step * sign * np.abs(z)
-    tiny = ((z + h) - z) == 0
-    h = np.where(tiny, np.sqrt(np.finfo(float).eps) * sign * np.maximum(1.0, np.abs(z)), h)
-    lower, upper = z - lo, hi - z
-    stepped = z + h
-    violated = (stepped < lo) | (stepped > hi)
-    fitting = np.abs(h) <= np.maximum(lower, upper)
-    h = np.where(violated & fitting, -h, h)
-    h = np.where(~fitting & (upper >= lower), upper, h)
-    return np.where(~fitting & (upper < lower), -lower, h)
-
-
-def forward_jacobian(many: ManyResiduals, z: NDArray[np.float64], r0: NDArray[np.float64],
+def central_jacobian(many: ManyResiduals, z: NDArray[np.float64],
                      bounds: tuple[NDArray[np.float64], NDArray[np.float64]],
-                     rel_step: float = DIFF_STEP) -> NDArray[np.float64]:
-    """Forward-difference Jacobian ``(n_rows, d)`` at ``z`` (residuals ``r0`` there): the
-    ``d`` stepped vectors of :func:`forward_steps` in one call of ``many``."""
-    z = np.asarray(z, dtype=float)
-    h = forward_steps(z, bounds[0], bounds[1], rel_step)
-    stepped = z[None, :] + np.diag(h)
-    dz = np.diagonal(stepped) - z  # the step as it is represented
-    return np.asarray((many(stepped) - r0[None, :]).T / dz[None, :])
+                     rel_step: float) -> NDArray[np.float64]:
+    """Central-difference Jacobian ``(n_rows, d)`` at ``z`` with steps
+    ``rel_step max(1, |z|)`` (one-sided at a bound): its ``2 d`` vectors in one call."""
+    lo, hi = bounds
+    d = z.size
+    h = rel_step * np.maximum(1.0, np.abs(z))
+    idx = np.arange(d)
+    up = np.repeat(z[None, :], d, axis=0)
+    down = up.copy()
+    up[idx, idx] = np.minimum(z + h, hi)
+    down[idx, idx] = np.maximum(z - h, lo)
+    res = many(np.vstack([up, down]))
+    return np.asarray((res[:d] - res[d:]).T / (up[idx, idx] - down[idx, idx])[None, :])
 
 
-class _Batched:
-    """``fun`` and ``jac`` for ``least_squares``; ``jac`` reuses the last point's residuals."""
+@dataclass
+class LocalFit:
+    """The end of a :func:`local_fit`: ``x``, residuals ``fun`` there, ``cost`` =
+    ``0.5 fun @ fun`` (as scipy reports it), whether it converged within its iterations,
+    and how many iterations (two batched model calls each) it took."""
 
-    def __init__(self, many: ManyResiduals, bounds: tuple[NDArray[np.float64],
-                                                           NDArray[np.float64]],
-                 rel_step: float) -> None:
-        self.many, self.bounds, self.rel_step = many, bounds, rel_step
-        self._z: NDArray[np.float64] | None = None
-        self._r: NDArray[np.float64] | None = None
+    x: NDArray[np.float64]
+    fun: NDArray[np.float64]
+    cost: float
+    success: bool
+    n_iterations: int
 
-    def fun(self, z: NDArray[np.float64]) -> NDArray[np.float64]:
-        r = np.asarray(self.many(np.asarray(z, dtype=float)[None, :])[0])
-        self._z, self._r = np.array(z, dtype=float), r
-        return r
 
-    def jac(self, z: NDArray[np.float64], *_args: Any) -> NDArray[np.float64]:
-        if self._z is None or self._r is None or not np.array_equal(z, self._z):
-            self.fun(z)
-        assert self._r is not None
-        return forward_jacobian(self.many, z, self._r, self.bounds, self.rel_step)
+def _trial_steps(jac: NDArray[np.float64], r: NDArray[np.float64],
+                 free: NDArray[np.bool_]) -> NDArray[np.float64]:
+    """Steps ``(n_trials, d)``: multiples of the Gauss-Newton step and Marquardt-damped ones
+    (each parameter damped by its own curvature), zero on the parameters held at a bound."""
+    d = jac.shape[1]
+    out = np.zeros((len(GN_MULTIPLES) + len(DAMPINGS), d))
+    jf = jac[:, free]
+    if jf.shape[1] == 0:
+        return out
+    a = jf.T @ jf
+    g = jf.T @ r
+    curv = np.maximum(np.diag(a), 1e-12 * max(float(np.max(np.diag(a))), 1e-300))
+    mats = np.array([a + 1e-12 * np.diag(curv)] + [a + mu * np.diag(curv) for mu in DAMPINGS])
+    with np.errstate(all="ignore"):
+        steps = -np.linalg.solve(mats, np.broadcast_to(g, (len(mats), g.size))[..., None])[..., 0]
+    gn = steps[0]
+    full = np.vstack([m * gn for m in GN_MULTIPLES] + [steps[1:]])
+    out[:, free] = np.where(np.isfinite(full), full, 0.0)
+    return out
 
 
 def local_fit(many: ManyResiduals, z0: NDArray[np.float64],
               bounds: tuple[NDArray[np.float64], NDArray[np.float64]], *,
-              max_nfev: int | None = None, tol: float = 1e-8,
-              rel_step: float = DIFF_STEP) -> OptimizeResult:
-    """``least_squares`` (trf, ``x_scale="jac"``, ``ftol = xtol = gtol = tol``) of the
-    residuals ``many`` from ``z0`` (moved just inside ``bounds``), with the batched
-    forward-difference Jacobian of :func:`forward_jacobian`."""
+              max_iterations: int = 50, tol: float = 1e-8) -> LocalFit:
+    """Bounded least squares of the residuals ``many`` from ``z0``: Gauss-Newton steps on
+    central-difference Jacobians, each iteration trying several step lengths and
+    Marquardt dampings in one batched call and keeping the best point.
+
+    The model's selection is piecewise in the parameters (a class's threshold passing one
+    of the equally likely energies), so the objective has small kinks: a Jacobian over a
+    tiny step describes one piece and a trust region shrinks to crawl along a valley of
+    them. The Jacobian's step therefore starts coarse (``JACOBIAN_STEPS[0]`` of each
+    value, seeing across the kinks) and becomes finer whenever an iteration improves the
+    objective by less than ``tol`` (relative); the fit ends after the finest, or after
+    ``max_iterations``. Steps are projected onto the bounds, and a parameter at a bound
+    that the gradient pushes outwards is held there for the iteration. The objective
+    never rises.
+    """
     lo, hi = (np.asarray(b, dtype=float) for b in bounds)
-    margin = 1e-9 * (hi - lo)
-    start = np.clip(np.asarray(z0, dtype=float), lo + margin, hi - margin)
-    b = _Batched(many, (lo, hi), rel_step)
-    return least_squares(b.fun, start, jac=b.jac, bounds=(lo, hi), method="trf",
-                         x_scale="jac", ftol=tol, xtol=tol, gtol=tol, max_nfev=max_nfev)
+    z = np.clip(np.asarray(z0, dtype=float), lo, hi)
+    r = np.asarray(many(z[None, :])[0])
+    f = float(r @ r)
+    level, it, converged = 0, 0, False
+    while it < max_iterations:
+        it += 1
+        jac = central_jacobian(many, z, (lo, hi), JACOBIAN_STEPS[level])
+        g = jac.T @ r
+        free = ~(((z <= lo) & (g > 0)) | ((z >= hi) & (g < 0)))
+        cand = np.clip(z[None, :] + _trial_steps(jac, r, free), lo, hi)
+        res = np.asarray(many(cand))
+        fs = np.einsum("ij,ij->i", res, res)
+        best = int(np.argmin(np.where(np.isfinite(fs), fs, np.inf)))
+        gain = f - float(fs[best])
+        if gain > 0.0:
+            z, r, f = cand[best], res[best], float(fs[best])
+        if gain <= tol * max(f, 1e-300):
+            level += 1
+            if level == len(JACOBIAN_STEPS):
+                converged = True
+                break
+    return LocalFit(z, r, 0.5 * f, converged, it)
