@@ -43,6 +43,7 @@ from numpy.typing import NDArray
 
 from vsikit.breakage.appearance import CubicAppearance
 from vsikit.breakage.matrix import breakage_matrix, stacked_breakage_matrices
+from vsikit.breakage.selection import selection
 from vsikit.calibration.parameters import CUBIC_NAMES, SELECTION_NAMES
 from vsikit.psd.grid import SizeGrid
 from vsikit.vsi.crusher import VSICrusher
@@ -124,3 +125,19 @@ class BatchedModel:
                 frac = stream_products(g.template, self.grid, g.feeds, g.speeds, rock, bs)
                 out[c0:c0 + chunk.shape[0], list(g.rows)] = 100.0 * self.grid.passing(frac)
         return out
+
+
+def selections_of_draws(prob: Any, zs: NDArray[np.float64], cut: Any) -> NDArray[np.float64]:
+    """First-impact selection ``(draws, n)`` of ``cut`` for each row of ``zs``: what
+    ``prob.crusher(...).selections`` gives one draw at a time, for all draws in one array
+    expression (the energies at the cut's speed are the same for every draw)."""
+    values = prob.space.values_many(zs)
+    vsi = prob.crusher(prob.space.values(zs[0]), cut.rotor_radius_m)
+    conv = vsi.rock.energy_convention
+    e, w = vsi.energy_source.class_energies(prob.grid, np.array([cut.tip_speed_m_s]),
+                                            vsi.rotor_radius_m)
+    col = {k: values[k][:, None, None] for k in SELECTION_NAMES}
+    s_q = selection(prob.grid.representative_m[None, :, None], e[0][None], col["f_mat"],
+                    col["e0_min"], col["alpha"], size_unit_m=conv.size_unit_m,
+                    energy_unit_j_kg=conv.energy_unit_j_kg)
+    return np.asarray(np.sum(w[0][None] * s_q, axis=-1))

@@ -40,7 +40,6 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.stats import qmc
 
 from vsikit.breakage.appearance import Appearance, CubicAppearance
 from vsikit.breakage.params import RockParameters
@@ -53,7 +52,8 @@ from vsikit.calibration.diagnose import (
     sensitivity_pct,
 )
 from vsikit.calibration.doubling import loose_messages, loose_parameters
-from vsikit.calibration.local_fit import LocalFit, local_fit
+from vsikit.calibration.local_fit import JACOBIAN_STEPS, LocalFit, local_fit
+from vsikit.calibration.multistart import de_search, multistart
 from vsikit.calibration.parameters import (
     APPEARANCE_NAMES,
     DEFAULT_VARY_CUBIC,
@@ -225,37 +225,16 @@ class Calibrator:
         return messages, hold
 
     # ------------------------------------------------------------------ search
-    def _local(self, prob: Any, z0: NDArray[np.float64],
-               max_iterations: int = 50, tol: float = 1e-8) -> LocalFit:
+    def _local(self, prob: Any, z0: NDArray[np.float64], max_iterations: int = 50,
+               tol: float = 1e-8, steps: tuple[float, ...] = JACOBIAN_STEPS) -> LocalFit:
         return local_fit(prob.residuals_many, z0, prob.space.z_bounds,
-                         max_iterations=max_iterations, tol=tol)
+                         max_iterations=max_iterations, tol=tol, steps=steps)
 
     def _search(self, prob: Any) -> tuple[NDArray[np.float64], int, bool]:
-        lo, hi = prob.space.z_bounds
-        d = len(prob.space.names)
         if self.optimizer == "de":
-            from scipy.optimize import differential_evolution  # only here: a slow import
-
-            de = differential_evolution(prob.objective, list(zip(lo, hi, strict=True)),
-                                        seed=self.seed, polish=False, tol=1e-6, maxiter=150)
-            res = self._local(prob, np.asarray(de.x))
-            return np.asarray(res.x), 1, bool(res.success)
-        sampler = qmc.LatinHypercube(d=d, seed=np.random.default_rng(self.seed))
-        cand = qmc.scale(sampler.random(self.n_candidates), lo, hi)
-        cand = np.vstack([prob.space.start_z()[None, :], cand])
-        res = prob.residuals_many(cand)  # every candidate in one batched evaluation
-        scores = np.einsum("ij,ij->i", res, res)
-        order = np.argsort(scores, kind="stable")[: self.n_starts]
-        # short local runs from every start, then the two best are run to convergence
-        short = sorted((self._local(prob, cand[i], 10, 1e-4) for i in order),
-                       key=lambda r: float(r.cost))
-        best: LocalFit | None = None
-        for r in short[:2]:
-            res = self._local(prob, np.asarray(r.x), 50, 1e-9)
-            if best is None or res.cost < best.cost - 1e-12:
-                best = res
-        assert best is not None
-        return np.asarray(best.x), len(order), bool(best.success)
+            return de_search(prob, self._local, self.seed)
+        return multistart(prob, self._local, n_starts=self.n_starts,
+                          n_candidates=self.n_candidates, seed=self.seed)
 
     _jacobian = staticmethod(jacobian)
 
@@ -346,6 +325,7 @@ class Calibrator:
             determination=det, directions=tuple(directions), derived=tuple(derived),
             sources=dict(self.params_.param_sources))
         self.space_, self._problem = prob.space, prob
+        self._band_models: dict[tuple[Any, ...], VSICrusher] = {}  # drawn machines, reused
         self.uncertainty_: ParameterUncertainty | None = None
         if np.all(np.isfinite(cov_z)) and np.isfinite(s2):
             self.uncertainty_ = ParameterUncertainty.from_arrays(names, z, np.asarray(cov_z, float),
@@ -381,12 +361,16 @@ class Calibrator:
         bounds = dict(zip(space.names, space.bounds, strict=True))
 
         def make(drawn: Mapping[str, float]) -> VSICrusher:
+            key = (rotor_radius_m, *sorted(drawn.items()))  # the same seed: the same draws
+            if key in self._band_models:
+                return self._band_models[key]
             values = dict(fitted)
             values.update({k: float(np.clip(v, *bounds[k])) if k in bounds else v
                            for k, v in drawn.items()})  # draws stay inside the bounds
             if space.beta_sum_one:
                 values["beta4"] = 1.0 - values["beta1"] - values["beta2"] - values["beta3"]
-            return self._problem.crusher(values, rotor_radius_m)
+            model = self._band_models[key] = self._problem.crusher(values, rotor_radius_m)
+            return model
 
         return prediction_bands(self.crusher(rotor_radius_m, float(tip_speeds_m_s[0])), feed,
                                 tip_speeds_m_s, self.uncertainty_, level=level,

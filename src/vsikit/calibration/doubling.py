@@ -38,6 +38,9 @@ from vsikit.calibration.parameters import LOG_PARAMS
 NOISE_SHARE = 0.2
 #: The factors tried.
 FACTORS = (2.0, 0.5)
+#: Relative Jacobian steps of the refits (:func:`~vsikit.calibration.local_fit.local_fit`):
+#: the rise is compared with a share of the noise, not resolved to the last kink.
+REFIT_STEPS = (1e-3, 1e-4)
 
 
 def within_noise(base_rms_pct: float, changed_rms_pct: float, sd_pct: float) -> bool:
@@ -96,7 +99,7 @@ def loose_parameters(post: Any, z: NDArray[np.float64], candidates: Sequence[str
                 return np.asarray(post.residuals_many(full(subs)))
 
             fit = local_fit(refit, z[rest], (lo[rest], hi[rest]),
-                            max_iterations=max_iterations, tol=1e-6)
+                            max_iterations=max_iterations, tol=1e-6, steps=REFIT_STEPS)
             rms = data_rms_pct(post.prob.residuals, full(np.asarray(fit.x)[None, :])[0])
             if within_noise(base, rms, sd_pct):
                 out[k] = (factor, rms, base, sd_pct)

@@ -40,6 +40,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from vsikit.breakage.selection import threshold_energy_j_kg
+from vsikit.calibration.batched import selections_of_draws
 from vsikit.calibration.parameters import LOG_PARAMS
 
 #: Level of every interval reported by a calibration.
@@ -262,10 +263,23 @@ class DerivedQuantity:
 
 #: Transform of a derived quantity: forward and inverse.
 Transform = tuple[Callable[[float], float], Callable[[float], float]]
-LOG: Transform = (lambda v: float(np.log(max(v, 1e-300))), lambda t: float(np.exp(t)))
+#: (Both take arrays as well, element by element.)
+LOG: Transform = (lambda v: np.log(np.maximum(v, 1e-300)), lambda t: np.exp(t))
 LOGIT_PCT: Transform = (
-    lambda v: float(np.log(np.clip(v, 1e-7, 100 - 1e-7) / (100 - np.clip(v, 1e-7, 100 - 1e-7)))),
-    lambda t: float(100.0 / (1.0 + np.exp(-t))))
+    lambda v: np.log(np.clip(v, 1e-7, 100 - 1e-7) / (100 - np.clip(v, 1e-7, 100 - 1e-7))),
+    lambda t: 100.0 / (1.0 + np.exp(-t)))
+
+
+def _forward_all(fwd: Callable[[float], float], v: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``fwd`` of every value: in one array expression where ``fwd`` takes arrays."""
+    try:
+        raw: Any = fwd(v)  # type: ignore[arg-type]
+        out = np.asarray(raw, dtype=np.float64)
+        if out.shape == v.shape:
+            return out
+    except TypeError:
+        pass
+    return np.array([fwd(float(x)) for x in v])
 
 
 #: Parameter draws behind a derived quantity's interval and shrinkage.
@@ -305,8 +319,8 @@ def derived_quantity(name: str, fn: Callable[[NDArray[np.float64]], float],
     tau = np.asarray(prior_sd_z, dtype=float)
     ratio = float("nan")
     if tau.size and np.all(np.isfinite(tau)):
-        sd_prior = float(np.std([fwd(v) for v in spread(np.diag(tau**2))]))
-        ratio = _ratio(float(np.std([fwd(v) for v in post])), sd_prior)
+        sd_prior = float(np.std(_forward_all(fwd, spread(np.diag(tau**2)))))
+        ratio = _ratio(float(np.std(_forward_all(fwd, post))), sd_prior)
     elif tau.size and np.any(np.isinf(tau)):
         ratio = 0.0
     return DerivedQuantity(name, float(fn(z)), (lo, hi), ratio)
@@ -361,10 +375,11 @@ def breakage_quantities(prob: Any, z: NDArray[np.float64], cov_z: NDArray[np.flo
                                          axis=1)
 
     def e50_batch(zs: NDArray[np.float64]) -> NDArray[np.float64]:
-        values = [prob.space.values(zz) for zz in zs]
-        conv = prob.crusher(values[0], cuts[0].rotor_radius_m).rock.energy_convention
+        values = prob.space.values_many(zs)
+        conv = prob.crusher(prob.space.values(zs[0]), cuts[0].rotor_radius_m
+                            ).rock.energy_convention
         su, eu = conv.size_unit_m, conv.energy_unit_j_kg
-        f, e0, a = (np.array([v[k] for v in values]) for k in ("f_mat", "e0_min", "alpha"))
+        f, e0, a = (values[k] for k in ("f_mat", "e0_min", "alpha"))
         w_min = threshold_energy_j_kg(x_m, e0, a, size_unit_m=su, energy_unit_j_kg=eu)
         return np.asarray(w_min + np.log(2.0) * su * eu / (f * x_m))
 
@@ -382,22 +397,3 @@ def breakage_quantities(prob: Any, z: NDArray[np.float64], cov_z: NDArray[np.flo
     out.append(derived_quantity(name, e50, LOG, z, cov_z, prior_sd_z, prob.space.z_bounds,
                                 fn_batch=e50_batch))
     return out
-
-
-def selections_of_draws(prob: Any, zs: NDArray[np.float64], cut: Any) -> NDArray[np.float64]:
-    """First-impact selection ``(draws, n)`` of ``cut`` for each row of ``zs``: what
-    ``prob.crusher(...).selections`` gives one draw at a time, for all draws in one array
-    expression (the energies at the cut's speed are the same for every draw)."""
-    from vsikit.breakage.selection import selection
-
-    values = [prob.space.values(zz) for zz in zs]
-    vsi = prob.crusher(values[0], cut.rotor_radius_m)
-    conv = vsi.rock.energy_convention
-    e, w = vsi.energy_source.class_energies(prob.grid, np.array([cut.tip_speed_m_s]),
-                                            vsi.rotor_radius_m)
-    col = {k: np.array([v[k] for v in values])[:, None, None] for k in ("f_mat", "e0_min",
-                                                                        "alpha")}
-    s_q = selection(prob.grid.representative_m[None, :, None], e[0][None], col["f_mat"],
-                    col["e0_min"], col["alpha"], size_unit_m=conv.size_unit_m,
-                    energy_unit_j_kg=conv.energy_unit_j_kg)
-    return np.asarray(np.sum(w[0][None] * s_q, axis=-1))

@@ -89,9 +89,28 @@ def _trial_steps(jac: NDArray[np.float64], r: NDArray[np.float64],
     return out
 
 
+def latin_hypercube(n: int, bounds: tuple[NDArray[np.float64], NDArray[np.float64]],
+                    seed: int) -> NDArray[np.float64]:
+    """``n`` points of a random Latin hypercube in the box ``bounds`` ``(n, d)``: on every
+    axis each of ``n`` equal strata holds one point, at a uniform position inside it
+    (the multistart's candidates; the same ``seed`` gives the same points).
+
+    >>> pts = latin_hypercube(4, (np.zeros(2), np.array([1.0, 8.0])), seed=0)
+    >>> np.sort(np.floor(pts * np.array([4.0, 0.5])), axis=0).tolist()
+    [[0.0, 0.0], [1.0, 1.0], [2.0, 2.0], [3.0, 3.0]]
+    """
+    lo, hi = (np.asarray(b, dtype=float) for b in bounds)
+    rng = np.random.default_rng(seed)
+    d = lo.size
+    strata = np.argsort(rng.random((n, d)), axis=0)  # a random permutation per axis
+    unit = (strata + rng.random((n, d))) / n
+    return np.asarray(lo + unit * (hi - lo))
+
+
 def local_fit(many: ManyResiduals, z0: NDArray[np.float64],
               bounds: tuple[NDArray[np.float64], NDArray[np.float64]], *,
-              max_iterations: int = 50, tol: float = 1e-8) -> LocalFit:
+              max_iterations: int = 50, tol: float = 1e-8,
+              steps: tuple[float, ...] = JACOBIAN_STEPS) -> LocalFit:
     """Bounded least squares of the residuals ``many`` from ``z0``: Gauss-Newton steps on
     central-difference Jacobians, each iteration trying several step lengths and
     Marquardt dampings in one batched call and keeping the best point.
@@ -101,8 +120,8 @@ def local_fit(many: ManyResiduals, z0: NDArray[np.float64],
     tiny step describes one piece and a trust region shrinks to crawl along a valley of
     them. The Jacobian's step therefore starts coarse (``JACOBIAN_STEPS[0]`` of each
     value, seeing across the kinks) and becomes finer whenever an iteration improves the
-    objective by less than ``tol`` (relative); the fit ends after the finest, or after
-    ``max_iterations``. Steps are projected onto the bounds, and a parameter at a bound
+    objective by less than ``tol`` (relative); the fit ends after the finest of ``steps``,
+    or after ``max_iterations``. Steps are projected onto the bounds, and a parameter at a bound
     that the gradient pushes outwards is held there for the iteration. The objective
     never rises.
     """
@@ -113,7 +132,7 @@ def local_fit(many: ManyResiduals, z0: NDArray[np.float64],
     level, it, converged = 0, 0, False
     while it < max_iterations:
         it += 1
-        jac = central_jacobian(many, z, (lo, hi), JACOBIAN_STEPS[level])
+        jac = central_jacobian(many, z, (lo, hi), steps[level])
         g = jac.T @ r
         free = ~(((z <= lo) & (g > 0)) | ((z >= hi) & (g < 0)))
         cand = np.clip(z[None, :] + _trial_steps(jac, r, free), lo, hi)
@@ -125,7 +144,7 @@ def local_fit(many: ManyResiduals, z0: NDArray[np.float64],
             z, r, f = cand[best], res[best], float(fs[best])
         if gain <= tol * max(f, 1e-300):
             level += 1
-            if level == len(JACOBIAN_STEPS):
+            if level == len(steps):
                 converged = True
                 break
     return LocalFit(z, r, 0.5 * f, converged, it)

@@ -34,7 +34,6 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.stats import f as f_dist
 
 from vsikit.breakage.appearance import (
     Appearance,
@@ -43,6 +42,7 @@ from vsikit.breakage.appearance import (
     T10Appearance,
 )
 from vsikit.breakage.params import RockParameters
+from vsikit.calibration.f_quantile import f_quantile
 from vsikit.calibration.parameters import VSI_NAMES, ParameterSpace
 from vsikit.calibration.prior import Prior
 from vsikit.calibration.site import BeltCut
@@ -220,7 +220,7 @@ def fine_weight(prob: CalibrationProblem, z: NDArray[np.float64]) -> tuple[float
         return 1.0, []
     s_p = max(float(np.sqrt(np.mean(passing**2))), MIN_RESIDUAL_SD_PCT)
     s_f = float(np.sqrt(np.mean(fine**2)))
-    limit = FINE_NOMINAL_RATIO**2 * f_dist.ppf(FINE_SCATTER_LEVEL, fine.size, passing.size)
+    limit = FINE_NOMINAL_RATIO**2 * f_quantile(FINE_SCATTER_LEVEL, fine.size, passing.size)
     if (s_f / s_p) ** 2 <= limit:
         return 1.0, []  # within what sieving noise gives both: the nominal weight holds
     w = s_p / s_f
