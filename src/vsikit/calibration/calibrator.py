@@ -233,8 +233,8 @@ class Calibrator:
     def _search(self, prob: Any) -> tuple[NDArray[np.float64], int, bool]:
         if self.optimizer == "de":
             return de_search(prob, self._local, self.seed)
-        return multistart(prob, self._local, n_starts=self.n_starts,
-                          n_candidates=self.n_candidates, seed=self.seed)
+        return multistart(prob, n_starts=self.n_starts, n_candidates=self.n_candidates,
+                          seed=self.seed)
 
     _jacobian = staticmethod(jacobian)
 

@@ -38,21 +38,31 @@ GN_MULTIPLES = (2.0, 1.0, 0.5, 0.25)
 DAMPINGS = (1e-4, 1e-3, 1e-2, 1e-1, 1.0, 10.0)
 
 
+def _jacobians(many: ManyResiduals, zs: NDArray[np.float64],
+               bounds: tuple[NDArray[np.float64], NDArray[np.float64]],
+               rel_step: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Central-difference Jacobians ``(k, n_rows, d)`` at the rows of ``zs`` ``(k, d)`` (row
+    ``i`` with relative step ``rel_step[i]``): the ``2 k d`` vectors in one call."""
+    lo, hi = bounds
+    k, d = zs.shape
+    h = rel_step[:, None] * np.maximum(1.0, np.abs(zs))
+    idx = np.arange(d)
+    up = np.repeat(zs[:, None, :], d, axis=1)
+    down = up.copy()
+    up[:, idx, idx] = np.minimum(zs + h, hi)
+    down[:, idx, idx] = np.maximum(zs - h, lo)
+    res = many(np.concatenate([up.reshape(k * d, d), down.reshape(k * d, d)]))
+    diff = (res[:k * d] - res[k * d:]).reshape(k, d, -1)
+    return np.swapaxes(diff / (up[:, idx, idx] - down[:, idx, idx])[:, :, None], 1, 2)
+
+
 def central_jacobian(many: ManyResiduals, z: NDArray[np.float64],
                      bounds: tuple[NDArray[np.float64], NDArray[np.float64]],
                      rel_step: float) -> NDArray[np.float64]:
     """Central-difference Jacobian ``(n_rows, d)`` at ``z`` with steps
     ``rel_step max(1, |z|)`` (one-sided at a bound): its ``2 d`` vectors in one call."""
-    lo, hi = bounds
-    d = z.size
-    h = rel_step * np.maximum(1.0, np.abs(z))
-    idx = np.arange(d)
-    up = np.repeat(z[None, :], d, axis=0)
-    down = up.copy()
-    up[idx, idx] = np.minimum(z + h, hi)
-    down[idx, idx] = np.maximum(z - h, lo)
-    res = many(np.vstack([up, down]))
-    return np.asarray((res[:d] - res[d:]).T / (up[idx, idx] - down[idx, idx])[None, :])
+    z = np.asarray(z, dtype=float)
+    return np.asarray(_jacobians(many, z[None, :], bounds, np.array([rel_step]))[0])
 
 
 @dataclass
@@ -70,23 +80,25 @@ class LocalFit:
 
 def _trial_steps(jac: NDArray[np.float64], r: NDArray[np.float64],
                  free: NDArray[np.bool_]) -> NDArray[np.float64]:
-    """Steps ``(n_trials, d)``: multiples of the Gauss-Newton step and Marquardt-damped ones
-    (each parameter damped by its own curvature), zero on the parameters held at a bound."""
-    d = jac.shape[1]
-    out = np.zeros((len(GN_MULTIPLES) + len(DAMPINGS), d))
-    jf = jac[:, free]
-    if jf.shape[1] == 0:
-        return out
-    a = jf.T @ jf
-    g = jf.T @ r
-    curv = np.maximum(np.diag(a), 1e-12 * max(float(np.max(np.diag(a))), 1e-300))
-    mats = np.array([a + 1e-12 * np.diag(curv)] + [a + mu * np.diag(curv) for mu in DAMPINGS])
+    """Steps ``(k, n_trials, d)`` of ``k`` fits: multiples of the Gauss-Newton step and
+    Marquardt-damped ones (each parameter damped by its own curvature), zero on the
+    parameters held at a bound (``free`` False)."""
+    k, _n, d = jac.shape
+    idx = np.arange(d)
+    a = np.einsum("kni,knj->kij", jac, jac)
+    a = np.where(free[:, :, None] & free[:, None, :], a, 0.0)
+    a[:, idx, idx] = np.where(free, a[:, idx, idx], 1.0)  # a held parameter: step 0
+    g = np.where(free, np.einsum("kni,kn->ki", jac, r), 0.0)
+    diag = a[:, idx, idx]
+    curv = np.maximum(diag, 1e-12 * np.maximum(diag.max(axis=1, keepdims=True), 1e-300))
+    mus = np.array((1e-12, *DAMPINGS))
+    mats = a[:, None] + mus[None, :, None, None] * (curv[:, None, :, None] * np.eye(d))
     with np.errstate(all="ignore"):
-        steps = -np.linalg.solve(mats, np.broadcast_to(g, (len(mats), g.size))[..., None])[..., 0]
-    gn = steps[0]
-    full = np.vstack([m * gn for m in GN_MULTIPLES] + [steps[1:]])
-    out[:, free] = np.where(np.isfinite(full), full, 0.0)
-    return out
+        steps = -np.linalg.solve(mats, np.broadcast_to(g[:, None, :, None],
+                                                       (k, mus.size, d, 1)))[..., 0]
+    gn = steps[:, :1]
+    full = np.concatenate([m * gn for m in GN_MULTIPLES] + [steps[:, 1:]], axis=1)
+    return np.where(np.isfinite(full) & free[:, None, :], full, 0.0)
 
 
 def latin_hypercube(n: int, bounds: tuple[NDArray[np.float64], NDArray[np.float64]],
@@ -111,40 +123,63 @@ def local_fit(many: ManyResiduals, z0: NDArray[np.float64],
               bounds: tuple[NDArray[np.float64], NDArray[np.float64]], *,
               max_iterations: int = 50, tol: float = 1e-8,
               steps: tuple[float, ...] = JACOBIAN_STEPS) -> LocalFit:
-    """Bounded least squares of the residuals ``many`` from ``z0``: Gauss-Newton steps on
-    central-difference Jacobians, each iteration trying several step lengths and
-    Marquardt dampings in one batched call and keeping the best point.
+    """Bounded least squares of the residuals ``many`` from ``z0``: :func:`local_fits` of
+    one start."""
+    z0 = np.asarray(z0, dtype=float)
+    return local_fits(many, z0[None, :], bounds, max_iterations=max_iterations, tol=tol,
+                      steps=steps)[0]
+
+
+def local_fits(many: ManyResiduals, z0s: NDArray[np.float64],
+               bounds: tuple[NDArray[np.float64], NDArray[np.float64]], *,
+               max_iterations: int = 50, tol: float = 1e-8,
+               steps: tuple[float, ...] = JACOBIAN_STEPS) -> list[LocalFit]:
+    """Bounded least squares of the residuals ``many`` from each row of ``z0s`` ``(k, d)``,
+    the ``k`` fits in lockstep: Gauss-Newton steps on central-difference Jacobians, each
+    iteration trying several step lengths and Marquardt dampings and keeping the best
+    point; one iteration of every running fit is two batched model calls.
 
     The model's selection is piecewise in the parameters (a class's threshold passing one
     of the equally likely energies), so the objective has small kinks: a Jacobian over a
     tiny step describes one piece and a trust region shrinks to crawl along a valley of
-    them. The Jacobian's step therefore starts coarse (``JACOBIAN_STEPS[0]`` of each
-    value, seeing across the kinks) and becomes finer whenever an iteration improves the
-    objective by less than ``tol`` (relative); the fit ends after the finest of ``steps``,
-    or after ``max_iterations``. Steps are projected onto the bounds, and a parameter at a bound
+    them. The Jacobian's step therefore starts coarse (``steps[0]`` of each value, seeing
+    across the kinks) and becomes finer whenever an iteration improves the objective by
+    less than ``tol`` (relative); a fit ends after the finest of ``steps``, or after
+    ``max_iterations``. Steps are projected onto the bounds, and a parameter at a bound
     that the gradient pushes outwards is held there for the iteration. The objective
     never rises.
     """
     lo, hi = (np.asarray(b, dtype=float) for b in bounds)
-    z = np.clip(np.asarray(z0, dtype=float), lo, hi)
-    r = np.asarray(many(z[None, :])[0])
-    f = float(r @ r)
-    level, it, converged = 0, 0, False
-    while it < max_iterations:
-        it += 1
-        jac = central_jacobian(many, z, (lo, hi), steps[level])
-        g = jac.T @ r
+    zs = np.clip(np.atleast_2d(np.asarray(z0s, dtype=float)), lo, hi)
+    k, d = zs.shape
+    res = np.asarray(many(zs))
+    fs = np.einsum("ij,ij->i", res, res)
+    level = np.zeros(k, dtype=int)
+    its = np.zeros(k, dtype=int)
+    done = np.zeros(k, dtype=bool)
+    rel = np.asarray(steps, dtype=float)
+    while True:
+        act = np.flatnonzero(~done & (its < max_iterations))
+        if act.size == 0:
+            break
+        its[act] += 1
+        z, r = zs[act], res[act]
+        jac = _jacobians(many, z, (lo, hi), rel[level[act]])
+        g = np.einsum("kni,kn->ki", jac, r)
         free = ~(((z <= lo) & (g > 0)) | ((z >= hi) & (g < 0)))
-        cand = np.clip(z[None, :] + _trial_steps(jac, r, free), lo, hi)
-        res = np.asarray(many(cand))
-        fs = np.einsum("ij,ij->i", res, res)
-        best = int(np.argmin(np.where(np.isfinite(fs), fs, np.inf)))
-        gain = f - float(fs[best])
-        if gain > 0.0:
-            z, r, f = cand[best], res[best], float(fs[best])
-        if gain <= tol * max(f, 1e-300):
-            level += 1
-            if level == len(steps):
-                converged = True
-                break
-    return LocalFit(z, r, 0.5 * f, converged, it)
+        cand = np.clip(z[:, None, :] + _trial_steps(jac, r, free), lo, hi)
+        t = cand.shape[1]
+        rc = np.asarray(many(cand.reshape(-1, d))).reshape(act.size, t, -1)
+        fc = np.einsum("ktn,ktn->kt", rc, rc)
+        best = np.argmin(np.where(np.isfinite(fc), fc, np.inf), axis=1)
+        rows = np.arange(act.size)
+        gain = fs[act] - fc[rows, best]
+        up = gain > 0.0
+        zs[act[up]] = cand[rows[up], best[up]]
+        res[act[up]] = rc[rows[up], best[up]]
+        fs[act[up]] = fc[rows[up], best[up]]
+        small = act[~(gain > tol * np.maximum(fs[act], 1e-300))]
+        level[small] += 1
+        done[small[level[small] == rel.size]] = True
+    return [LocalFit(zs[i].copy(), res[i].copy(), 0.5 * float(fs[i]), bool(done[i]),
+                     int(its[i])) for i in range(k)]
