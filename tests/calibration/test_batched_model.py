@@ -96,3 +96,22 @@ def test_local_fit_reaches_scipys_optimum_of_a_calibration() -> None:
         assert np.all((ours.x >= lo) & (ours.x <= hi))
         assert ours.cost <= theirs.cost * (1 + 1e-9)
         assert ours.cost == pytest.approx(0.5 * post.objective(ours.x), rel=1e-12)
+
+
+def test_batched_band_draws_give_the_machines_bands() -> None:
+    from unittest.mock import patch
+
+    from vsikit.calibration import calibrator
+
+    cuts = _cuts((60.0, 70.0, 80.0))
+    cal = Calibrator(seed=0).fit([cuts[0], cuts[2]])
+    args = (cuts[1].feed, [70.0, 85.0], cuts[1].rotor_radius_m)
+    batched = cal.prediction_bands(*args)
+    with patch.object(calibrator, "draw_products", lambda *a: None):  # machine by machine
+        machines = cal.prediction_bands(*args)
+    for a, b in zip(batched, machines, strict=True):
+        for x in (20, 50, 80):
+            assert np.allclose(a[f"P{x}_band_mm"], b[f"P{x}_band_mm"], rtol=1e-12, atol=0.0)
+        for side in ("low", "high"):
+            assert np.allclose(a["passing_band_pct"][side], b["passing_band_pct"][side],
+                               rtol=0.0, atol=1e-10)

@@ -141,3 +141,27 @@ def selections_of_draws(prob: Any, zs: NDArray[np.float64], cut: Any) -> NDArray
                     col["e0_min"], col["alpha"], size_unit_m=conv.size_unit_m,
                     energy_unit_j_kg=conv.energy_unit_j_kg)
     return np.asarray(np.sum(w[0][None] * s_q, axis=-1))
+
+
+def draw_products(prob: Any, drawn: Mapping[str, NDArray[np.float64]], rotor_radius_m: float,
+                  feed_fractions: NDArray[np.float64], speeds: NDArray[np.float64]
+                  ) -> NDArray[np.float64] | None:
+    """Product fractions ``(draws, speeds, n)`` of a fit's posterior draws (natural values
+    of the varied parameters, one array per name, the rest at the fit's values in
+    ``prob.space``) for one feed at ``speeds`` (m/s) through the rotor of
+    ``rotor_radius_m``, in one array expression; ``None`` where the model does not batch
+    (:class:`BatchedModel`), for the caller to build the machines."""
+    model = prob._batched
+    if model is None:
+        model = prob._batched = BatchedModel.build(prob) or False
+    if model is False:
+        return None
+    k = len(next(iter(drawn.values())))
+    values = {n: np.full(k, float(v)) for n, v in prob.space.fixed.items()}
+    values.update({n: np.asarray(v, dtype=float) for n, v in drawn.items()})
+    if prob.space.beta_sum_one:
+        values["beta4"] = 1.0 - values["beta1"] - values["beta2"] - values["beta3"]
+    template = prob.crusher(prob.space.values(prob.space.start_z()), rotor_radius_m)
+    return stream_products(template, model.grid, feed_fractions, speeds,
+                           {n: values[n] for n in SELECTION_NAMES},
+                           model._matrices(values, k))

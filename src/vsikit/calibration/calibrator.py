@@ -45,6 +45,7 @@ from vsikit.breakage.appearance import Appearance, CubicAppearance
 from vsikit.breakage.params import RockParameters
 from vsikit.breakage.uncertainty import ParameterUncertainty
 from vsikit.calibration import identify
+from vsikit.calibration.batched import draw_products
 from vsikit.calibration.diagnose import (
     diagnose,
     jacobian,
@@ -372,10 +373,17 @@ class Calibrator:
             model = self._band_models[key] = self._problem.crusher(values, rotor_radius_m)
             return model
 
+        def products(drawn: Mapping[str, NDArray[np.float64]], grid: Any,
+                     feed_fractions: NDArray[np.float64], speeds: NDArray[np.float64]
+                     ) -> NDArray[np.float64] | None:
+            clipped = {k: np.clip(v, *bounds[k]) if k in bounds else v
+                       for k, v in drawn.items()}  # as make() clips each draw
+            return draw_products(self._problem, clipped, rotor_radius_m, feed_fractions, speeds)
+
         return prediction_bands(self.crusher(rotor_radius_m, float(tip_speeds_m_s[0])), feed,
                                 tip_speeds_m_s, self.uncertainty_, level=level,
                                 n_draws=n_draws, seed=self.seed if seed is None else seed,
-                                make_crusher=make)
+                                make_crusher=make, products=products)
 
     def predict(self, feed: PSD, tip_speed_m_s: float, rotor_radius_m: float) -> PSD:
         """Predicted product PSD of ``feed`` at a tip speed (m/s) and rotor radius (m)."""

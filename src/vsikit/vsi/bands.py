@@ -73,15 +73,24 @@ def _rock_crusher(vsi: VSICrusher) -> Callable[[Mapping[str, float]], VSICrusher
     return make
 
 
+#: Every draw's product fractions at once: ``(draws, grid, feed fractions, speeds)`` to
+#: ``(draws, speeds, n)``, or ``None`` where it cannot (the machines are built instead).
+DrawProducts = Callable[[Mapping[str, NDArray[np.float64]], Any, NDArray[np.float64],
+                         NDArray[np.float64]], NDArray[np.float64] | None]
+
+
 def prediction_bands(vsi: VSICrusher, feed: PSD, tip_speeds_m_s: Sequence[float],
                      uncertainty: ParameterUncertainty | None = None, *,
                      level: float = BAND_LEVEL, n_draws: int = N_DRAWS, seed: int = 0,
                      make_crusher: Callable[[Mapping[str, float]], VSICrusher] | None = None,
-                     ) -> list[dict[str, Any]]:
+                     products: DrawProducts | None = None) -> list[dict[str, Any]]:
     """Bands of P20/P50/P80 (mm) and of the passing curve (%) at each tip speed (m/s).
 
     ``uncertainty`` defaults to ``vsi.rock.uncertainty``; ``make_crusher`` builds the model
-    for one drawn parameter set (default: ``vsi`` with the rock's values replaced).
+    for one drawn parameter set (default: ``vsi`` with the rock's values replaced);
+    ``products``, where given, computes every draw's product fractions at once instead
+    (``(draws, speeds, n)`` from the draws, one array per name, the grid, the feed's
+    fractions and the speeds), the numbers ``make_crusher``'s machines give.
     Returns one dict per speed with ``P20_band_mm`` ... as ``[low, high]`` and
     ``passing_band_pct`` as ``{"low": [...], "high": [...]}`` at the grid sieves.
     """
@@ -97,8 +106,11 @@ def prediction_bands(vsi: VSICrusher, feed: PSD, tip_speeds_m_s: Sequence[float]
     g = feed.grid
     v = np.asarray(tip_speeds_m_s, dtype=float)
     passing: list[NDArray[np.float64]] = []
-    models = [make({nm: float(a[k]) for nm, a in draws.items()}) for k in range(int(n_draws))]
-    fracs = products_of_machines(models, g, feed.fractions, v)  # all draws in one go
+    fracs = products(draws, g, feed.fractions, v) if products is not None else None
+    if fracs is None:
+        models = [make({nm: float(a[k]) for nm, a in draws.items()})
+                  for k in range(int(n_draws))]
+        fracs = products_of_machines(models, g, feed.fractions, v)  # all draws in one go
     for k in range(int(n_draws)):
         pct = 100.0 * g.passing(fracs[k])
         inside = (pct > 0.0) & (pct < 100.0 - 1e-9)
