@@ -80,7 +80,7 @@ def bench(site_file: Path) -> float:
           f"{'met' if t_cal < 1.0 else 'NOT met'})")
     print(f"  scipy differential_evolution: fastest {t_de:.3f} s of {REPEATS_DE}, MAP "
           f"objective {de_res.fun:.6f}, {de_res.nfev} evaluations")
-    print(f"  Calibrator / DE objective {f_cal / de_res.fun:.6f} (target <= 1: "
+    print(f"  Calibrator / DE objective {f_cal / de_res.fun:.9f} (target <= 1: "
           f"{'met' if f_cal <= de_res.fun * (1 + 1e-9) else 'NOT met'}); time DE / "
           f"Calibrator {t_de / t_cal:.1f}x")
     return t_cal

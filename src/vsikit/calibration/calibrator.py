@@ -86,6 +86,9 @@ from vsikit.vsi.bands import BAND_LEVEL, N_DRAWS, prediction_bands
 from vsikit.vsi.crusher import VSICrusher
 from vsikit.vsi.energy import AnalyticEnergy, EnergySource
 
+#: Passes of the final refinement through the Jacobian steps (coarse to fine, again while
+#: a pass gains: :func:`~vsikit.calibration.local_fit.local_fits`).
+REFINE_CYCLES = 3
 #: The stored progeny model of a calibration's appearance over the stream.
 STORED_APPEARANCE = {"t10": "t10-fixed", "t10e": "t10e"}
 
@@ -227,9 +230,10 @@ class Calibrator:
 
     # ------------------------------------------------------------------ search
     def _local(self, prob: Any, z0: NDArray[np.float64], max_iterations: int = 50,
-               tol: float = 1e-8, steps: tuple[float, ...] = JACOBIAN_STEPS) -> LocalFit:
+               tol: float = 1e-8, steps: tuple[float, ...] = JACOBIAN_STEPS,
+               cycles: int = 1) -> LocalFit:
         return local_fit(prob.residuals_many, z0, prob.space.z_bounds,
-                         max_iterations=max_iterations, tol=tol, steps=steps)
+                         max_iterations=max_iterations, tol=tol, steps=steps, cycles=cycles)
 
     def _search(self, prob: Any) -> tuple[NDArray[np.float64], int, bool]:
         if self.optimizer == "de":
@@ -261,7 +265,7 @@ class Calibrator:
         dof = n - p
         if self.prior is not None or note:  # refine: the prior weighted by the scatter
             post.sigma_pct = max(float(np.sqrt(res @ res / max(dof, 1))), MIN_RESIDUAL_SD_PCT)
-            refined = self._local(post, z, 50, 1e-9)
+            refined = self._local(post, z, 50, 1e-9, JACOBIAN_STEPS, REFINE_CYCLES)
             z, success = np.asarray(refined.x), success and bool(refined.success)
             res = prob.residuals(z)
         values = prob.space.values(z)

@@ -122,18 +122,18 @@ def latin_hypercube(n: int, bounds: tuple[NDArray[np.float64], NDArray[np.float6
 def local_fit(many: ManyResiduals, z0: NDArray[np.float64],
               bounds: tuple[NDArray[np.float64], NDArray[np.float64]], *,
               max_iterations: int = 50, tol: float = 1e-8,
-              steps: tuple[float, ...] = JACOBIAN_STEPS) -> LocalFit:
+              steps: tuple[float, ...] = JACOBIAN_STEPS, cycles: int = 1) -> LocalFit:
     """Bounded least squares of the residuals ``many`` from ``z0``: :func:`local_fits` of
     one start."""
     z0 = np.asarray(z0, dtype=float)
     return local_fits(many, z0[None, :], bounds, max_iterations=max_iterations, tol=tol,
-                      steps=steps)[0]
+                      steps=steps, cycles=cycles)[0]
 
 
 def local_fits(many: ManyResiduals, z0s: NDArray[np.float64],
                bounds: tuple[NDArray[np.float64], NDArray[np.float64]], *,
                max_iterations: int = 50, tol: float = 1e-8,
-               steps: tuple[float, ...] = JACOBIAN_STEPS) -> list[LocalFit]:
+               steps: tuple[float, ...] = JACOBIAN_STEPS, cycles: int = 1) -> list[LocalFit]:
     """Bounded least squares of the residuals ``many`` from each row of ``z0s`` ``(k, d)``,
     the ``k`` fits in lockstep: Gauss-Newton steps on central-difference Jacobians, each
     iteration trying several step lengths and Marquardt dampings and keeping the best
@@ -145,9 +145,11 @@ def local_fits(many: ManyResiduals, z0s: NDArray[np.float64],
     them. The Jacobian's step therefore starts coarse (``steps[0]`` of each value, seeing
     across the kinks) and becomes finer whenever an iteration improves the objective by
     less than ``tol`` (relative); a fit ends after the finest of ``steps``, or after
-    ``max_iterations``. Steps are projected onto the bounds, and a parameter at a bound
-    that the gradient pushes outwards is held there for the iteration. The objective
-    never rises.
+    ``max_iterations``. With ``cycles`` above 1 a fit that gained more than ``tol`` over
+    its pass through ``steps`` starts again from the coarsest step (at most ``cycles``
+    passes): a fine step may have led into a valley the coarse one then crosses. Steps
+    are projected onto the bounds, and a parameter at a bound that the gradient pushes
+    outwards is held there for the iteration. The objective never rises.
     """
     lo, hi = (np.asarray(b, dtype=float) for b in bounds)
     zs = np.clip(np.atleast_2d(np.asarray(z0s, dtype=float)), lo, hi)
@@ -158,6 +160,8 @@ def local_fits(many: ManyResiduals, z0s: NDArray[np.float64],
     its = np.zeros(k, dtype=int)
     done = np.zeros(k, dtype=bool)
     rel = np.asarray(steps, dtype=float)
+    passes = np.ones(k, dtype=int)
+    f_pass = fs.copy()  # the objective at the start of each fit's pass
     while True:
         act = np.flatnonzero(~done & (its < max_iterations))
         if act.size == 0:
@@ -180,6 +184,10 @@ def local_fits(many: ManyResiduals, z0s: NDArray[np.float64],
         fs[act[up]] = fc[rows[up], best[up]]
         small = act[~(gain > tol * np.maximum(fs[act], 1e-300))]
         level[small] += 1
-        done[small[level[small] == rel.size]] = True
+        end = small[level[small] == rel.size]
+        again = end[(f_pass[end] - fs[end] > tol * np.maximum(fs[end], 1e-300))
+                    & (passes[end] < cycles)]
+        level[again], passes[again], f_pass[again] = 0, passes[again] + 1, fs[again]
+        done[np.setdiff1d(end, again)] = True
     return [LocalFit(zs[i].copy(), res[i].copy(), 0.5 * float(fs[i]), bool(done[i]),
                      int(its[i])) for i in range(k)]
