@@ -185,9 +185,10 @@ def local_fits(many: ManyResiduals, z0s: NDArray[np.float64],
         small = act[~(gain > tol * np.maximum(fs[act], 1e-300))]
         level[small] += 1
         end = small[level[small] == rel.size]
-        again = end[(f_pass[end] - fs[end] > tol * np.maximum(fs[end], 1e-300))
-                    & (passes[end] < cycles)]
+        rerun = ((f_pass[end] - fs[end] > tol * np.maximum(fs[end], 1e-300))
+                 & (passes[end] < cycles))
+        again = end[rerun]
         level[again], passes[again], f_pass[again] = 0, passes[again] + 1, fs[again]
-        done[np.setdiff1d(end, again)] = True
+        done[end[~rerun]] = True
     return [LocalFit(zs[i].copy(), res[i].copy(), 0.5 * float(fs[i]), bool(done[i]),
                      int(its[i])) for i in range(k)]

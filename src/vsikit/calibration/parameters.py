@@ -20,6 +20,8 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from functools import lru_cache
+from statistics import median
 
 import numpy as np
 from numpy.typing import NDArray
@@ -83,11 +85,18 @@ DEFAULT_VARY_VSI = ("f_mat", "e0_min", "alpha", "t10_max", "t10_rate_t_kwh", "fi
 
 def default_values() -> dict[str, float]:
     """Documented defaults: Table 3 medians for f_mat, E0_min, alpha; default beta and t10."""
+    return dict(_defaults())
+
+
+@lru_cache(maxsize=1)
+def _defaults() -> dict[str, float]:
+    """:func:`default_values`, computed once (``statistics.median``: numpy's would import
+    ``numpy.ma`` for its NaN check)."""
     rows = [r.params for r in thesis_table3()]
     out = {
-        "f_mat": float(np.median([p.f_mat for p in rows])),
-        "e0_min": float(np.median([p.e0_min for p in rows])),
-        "alpha": float(np.median([p.alpha for p in rows])),
+        "f_mat": float(median([p.f_mat for p in rows])),
+        "e0_min": float(median([p.e0_min for p in rows])),
+        "alpha": float(median([p.alpha for p in rows])),
     }
     out.update({f"beta{i + 1}": float(b) for i, b in enumerate(DEFAULT_BETA)})
     out.update({"t10": 0.2, "t10_shape": 0.8, "t10_max": 0.45, "t10_rate": 1.0})

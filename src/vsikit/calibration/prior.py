@@ -32,6 +32,7 @@ from __future__ import annotations
 import re
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
+from statistics import median
 from typing import Any
 
 import numpy as np
@@ -137,7 +138,7 @@ class Prior:
             spread = centre if len(centre) >= 3 else every
             inflate = float(np.sqrt(1.0 + 1.0 / len(centre)))
             n_centre = max(n_centre, len(centre))
-            mean[name] = float(np.median(z(centre, name)))
+            mean[name] = float(median(z(centre, name).tolist()))  # no numpy.ma import
             kept = [_evidence(g, name) for g in groups]
             s = _pooled_sd([z(g, name) for g in kept if len(g) > 1]) if own else None
             if s is None:
