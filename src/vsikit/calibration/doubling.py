@@ -40,7 +40,7 @@ NOISE_SHARE = 0.2
 FACTORS = (2.0, 0.5)
 #: Relative Jacobian steps of the refits (:func:`~vsikit.calibration.local_fit.local_fit`):
 #: the rise is compared with a share of the noise, not resolved to the last kink.
-REFIT_STEPS = (1e-3, 1e-4)
+REFIT_STEPS = (1e-3,)
 
 
 def within_noise(base_rms_pct: float, changed_rms_pct: float, sd_pct: float) -> bool:
