@@ -42,7 +42,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from vsikit.breakage.appearance import CubicAppearance
-from vsikit.breakage.matrix import breakage_matrix, stacked_breakage_matrices
+from vsikit.breakage.matrix import stacked_breakage_matrices
 from vsikit.breakage.selection import selection
 from vsikit.calibration.parameters import CUBIC_NAMES, SELECTION_NAMES
 from vsikit.psd.grid import SizeGrid
@@ -99,16 +99,14 @@ class BatchedModel:
             betas = np.column_stack([values[n] for n in CUBIC_NAMES])
             return stacked_breakage_matrices(
                 self.grid, lambda xi: CubicAppearance.stacked_cumulative(betas, xi))
-        from vsikit.calibration.problem import rock_and_appearance
-
         names = sorted(n for n in values if n not in SELECTION_NAMES)
+        radius = self.groups[0].template.rotor_radius_m
         out = np.empty((k, self.grid.n_classes, self.grid.n_classes))
-        for j in range(k):
+        for j in range(k):  # another appearance: its model's own matrix, once per value
             key = tuple(float(values[n][j]) for n in names)
             if key not in self._b:
-                _rock, app = rock_and_appearance({n: float(values[n][j]) for n in values},
-                                                 appearance)
-                self._b[key] = breakage_matrix(self.grid, app)  # type: ignore[arg-type]
+                vsi = self.prob.crusher({n: float(values[n][j]) for n in values}, radius)
+                self._b[key] = vsi.breakage_matrix(self.grid)
             out[j] = self._b[key]
         return out
 
