@@ -69,10 +69,20 @@ def selection(
     """
     x = np.asarray(x_m, dtype=float)
     w = np.asarray(energy_j_kg, dtype=float)
-    excess = np.maximum(0.0, w - threshold_energy_j_kg(
-        x, e0_min, alpha, size_unit_m=size_unit_m, energy_unit_j_kg=energy_unit_j_kg))
+    # in place on one temporary (a large batch's fresh temporaries cost more than the
+    # arithmetic): the same operations in the same order as -expm1(-f x k max(0, W - Wmin))
+    excess = np.asarray(w - threshold_energy_j_kg(x, e0_min, alpha, size_unit_m=size_unit_m,
+                                                  energy_unit_j_kg=energy_unit_j_kg))
+    np.maximum(excess, 0.0, out=excess)
     scale = 1.0 / (size_unit_m * energy_unit_j_kg)
-    return -np.expm1(-f_mat * scale * x * k * excess)
+    coef = -f_mat * scale * x * k
+    if np.broadcast_shapes(np.shape(coef), excess.shape) == excess.shape:
+        z = np.multiply(coef, excess, out=excess)
+    else:
+        z = coef * excess
+    np.expm1(z, out=z)
+    out = np.negative(z, out=z)
+    return out if out.ndim else out[()]  # a scalar for scalar inputs, as before
 
 
 def expected_selection(

@@ -138,7 +138,8 @@ def selections_of_draws(prob: Any, zs: NDArray[np.float64], cut: Any) -> NDArray
     s_q = selection(prob.grid.representative_m[None, :, None], e[0][None], col["f_mat"],
                     col["e0_min"], col["alpha"], size_unit_m=conv.size_unit_m,
                     energy_unit_j_kg=conv.energy_unit_j_kg)
-    return np.asarray(np.sum(w[0][None] * s_q, axis=-1))
+    np.multiply(s_q, w[0][None], out=s_q)  # in place: a thousand draws' array is large
+    return np.asarray(s_q.sum(axis=-1))
 
 
 def draw_products(prob: Any, drawn: Mapping[str, NDArray[np.float64]], rotor_radius_m: float,
