@@ -115,3 +115,22 @@ def test_batched_band_draws_give_the_machines_bands() -> None:
         for side in ("low", "high"):
             assert np.allclose(a["passing_band_pct"][side], b["passing_band_pct"][side],
                                rtol=0.0, atol=1e-10)
+
+
+def test_a_model_the_batched_expression_does_not_reproduce_goes_one_by_one() -> None:
+    """Another selection model (here: Eq. 1's values read wrongly) is never batched."""
+    from unittest.mock import patch
+
+    from vsikit.calibration import batched
+
+    prob = Calibrator().problem(_cuts())
+    wrong = batched.stream_products
+
+    def halved(template, grid, feeds, speeds, rock, bs):  # type: ignore[no-untyped-def]
+        return wrong(template, grid, feeds, speeds, {**rock, "f_mat": rock["f_mat"] / 2}, bs)
+
+    with patch.object(batched, "stream_products", halved):
+        assert batched.BatchedModel.build(prob) is None
+        zs = _random_z(prob, 2)
+        assert np.array_equal(prob.residuals_many(zs)[1], prob.residuals(zs[1]))
+    assert prob._batched is False

@@ -14,9 +14,11 @@ rounding (``tests/calibration/test_batched_model.py``).
 Only the stream-wide progeny path batches this way: a rock with its own t-family per
 impact or surface breakage, an energy-dependent appearance, a cascade or an anvil
 chamber have :meth:`BatchedModel.build` return ``None``, and the problem evaluates such
-vectors one by one. Nothing here names a fitted parameter beyond what the model reads:
-the Eq. 1 values the rock takes and the appearance's own values, whichever of them the
-parameter space varies.
+vectors one by one. So does any model whose start vector the batched expression does
+not reproduce (to :data:`SELF_CHECK_PCT`): a selection model other than Eq. 1 falls back
+to the machines' own path instead of being computed wrongly. Nothing here names a
+fitted parameter beyond what the model reads: the Eq. 1 values the rock takes and the
+appearance's own values, whichever of them the parameter space varies.
 
 Examples
 --------
@@ -51,6 +53,8 @@ from vsikit.vsi.rock_batch import stream_path, stream_products
 
 #: Vectors per array expression (bounds the temporaries: 64 x cuts x classes x energies).
 CHUNK = 64
+#: The batched start vector must give the problem's own % passing to this (%-points).
+SELF_CHECK_PCT = 1e-9
 
 
 @dataclass(frozen=True)
@@ -89,7 +93,16 @@ class BatchedModel:
             if not stream_path(template) or template.appearance is None:
                 return None
             groups.append(_Group(template, tuple(idx), feeds, speeds))
-        return cls(prob, groups)
+        model = cls(prob, groups)
+        # a model this does not know (another selection model, a changed Eq. 1): the start
+        # vector must give the problem's own numbers, else every vector goes one by one
+        z0 = prob.space.start_z()
+        own = prob.simulated_pct(z0)
+        prob.n_evaluations -= 1  # the check is no evaluation of the search
+        if not np.allclose(model.simulated_pct(z0[None, :])[0], own, rtol=0.0,
+                           atol=SELF_CHECK_PCT):
+            return None
+        return model
 
     def _matrices(self, values: Mapping[str, NDArray[np.float64]], k: int
                   ) -> NDArray[np.float64]:
