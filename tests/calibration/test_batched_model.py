@@ -134,3 +134,20 @@ def test_a_model_the_batched_expression_does_not_reproduce_goes_one_by_one() -> 
         zs = _random_z(prob, 2)
         assert np.array_equal(prob.residuals_many(zs)[1], prob.residuals(zs[1]))
     assert prob._batched is False
+
+
+def test_a_model_that_does_not_batch_is_fitted_by_trust_region_per_start() -> None:
+    from vsikit.calibration.local_fit import local_fits
+
+    prob = Calibrator(appearance="t10e").problem(_cuts((60.0, 80.0)))
+    assert not prob.batchable  # energy-dependent progeny: one vector per model call
+    post = Posterior(prob, Calibrator(appearance="t10e").prior, 1.0)
+    lo, hi = prob.space.z_bounds
+    z0 = prob.space.start_z()
+    (ours,) = local_fits(post.residuals_many, z0[None, :], (lo, hi), max_iterations=30,
+                         tol=1e-6, lean=True)
+    theirs = least_squares(post.residuals, np.clip(z0, lo + 1e-9 * (hi - lo),
+                                                   hi - 1e-9 * (hi - lo)),
+                           bounds=(lo, hi), method="trf", diff_step=1e-5, x_scale="jac",
+                           ftol=1e-6, xtol=1e-6, gtol=1e-6, max_nfev=30 * z0.size)
+    assert np.array_equal(ours.x, theirs.x) and ours.cost == theirs.cost

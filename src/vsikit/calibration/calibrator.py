@@ -233,7 +233,8 @@ class Calibrator:
                tol: float = 1e-8, steps: tuple[float, ...] = JACOBIAN_STEPS,
                cycles: int = 1) -> LocalFit:
         return local_fit(prob.residuals_many, z0, prob.space.z_bounds,
-                         max_iterations=max_iterations, tol=tol, steps=steps, cycles=cycles)
+                         max_iterations=max_iterations, tol=tol, steps=steps, cycles=cycles,
+                         lean=not getattr(getattr(prob, "prob", prob), "batchable", True))
 
     def _search(self, prob: Any) -> tuple[NDArray[np.float64], int, bool]:
         if self.optimizer == "de":

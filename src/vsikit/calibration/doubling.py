@@ -99,7 +99,8 @@ def loose_parameters(post: Any, z: NDArray[np.float64], candidates: Sequence[str
                 return np.asarray(post.residuals_many(full(subs)))
 
             fit = local_fit(refit, z[rest], (lo[rest], hi[rest]),
-                            max_iterations=max_iterations, tol=1e-6, steps=REFIT_STEPS)
+                            max_iterations=max_iterations, tol=1e-6, steps=REFIT_STEPS,
+                            lean=not post.prob.batchable)
             rms = data_rms_pct(post.prob.residuals, full(np.asarray(fit.x)[None, :])[0])
             if within_noise(base, rms, sd_pct):
                 out[k] = (factor, rms, base, sd_pct)

@@ -38,16 +38,24 @@ GN_MULTIPLES = (2.0, 1.0, 0.5, 0.25)
 DAMPINGS = (1e-4, 1e-3, 1e-2, 1e-1, 1.0, 10.0)
 
 
+
 def _jacobians(many: ManyResiduals, zs: NDArray[np.float64],
                bounds: tuple[NDArray[np.float64], NDArray[np.float64]],
-               rel_step: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Central-difference Jacobians ``(k, n_rows, d)`` at the rows of ``zs`` ``(k, d)`` (row
-    ``i`` with relative step ``rel_step[i]``): the ``2 k d`` vectors in one call."""
+               rel_step: NDArray[np.float64],
+               res: NDArray[np.float64] | None = None) -> NDArray[np.float64]:
+    """Jacobians ``(k, n_rows, d)`` at the rows of ``zs`` ``(k, d)`` (row ``i`` with relative
+    step ``rel_step[i]``): central differences, the ``2 k d`` vectors in one call, or, given
+    the residuals ``res`` ``(k, n_rows)`` at ``zs``, forward ones (``k d`` vectors; a step
+    that would leave the box goes the other way)."""
     lo, hi = bounds
     k, d = zs.shape
     h = rel_step[:, None] * np.maximum(1.0, np.abs(zs))
     idx = np.arange(d)
     up = np.repeat(zs[:, None, :], d, axis=1)
+    if res is not None:
+        up[:, idx, idx] = np.where(zs + h <= hi, zs + h, zs - h)
+        diff = np.asarray(many(up.reshape(k * d, d))).reshape(k, d, -1) - res[:, None, :]
+        return np.swapaxes(diff / (up[:, idx, idx] - zs)[:, :, None], 1, 2)
     down = up.copy()
     up[:, idx, idx] = np.minimum(zs + h, hi)
     down[:, idx, idx] = np.maximum(zs - h, lo)
@@ -78,11 +86,12 @@ class LocalFit:
     n_iterations: int
 
 
-def _trial_steps(jac: NDArray[np.float64], r: NDArray[np.float64],
-                 free: NDArray[np.bool_]) -> NDArray[np.float64]:
-    """Steps ``(k, n_trials, d)`` of ``k`` fits: multiples of the Gauss-Newton step and
-    Marquardt-damped ones (each parameter damped by its own curvature), zero on the
-    parameters held at a bound (``free`` False)."""
+def _trial_steps(jac: NDArray[np.float64], r: NDArray[np.float64], free: NDArray[np.bool_],
+                 multiples: tuple[float, ...] = GN_MULTIPLES,
+                 dampings: tuple[float, ...] = DAMPINGS) -> NDArray[np.float64]:
+    """Steps ``(k, n_trials, d)`` of ``k`` fits: ``multiples`` of the Gauss-Newton step and
+    Marquardt-damped ones (``dampings``, each parameter damped by its own curvature), zero
+    on the parameters held at a bound (``free`` False)."""
     k, _n, d = jac.shape
     idx = np.arange(d)
     a = np.einsum("kni,knj->kij", jac, jac)
@@ -91,13 +100,13 @@ def _trial_steps(jac: NDArray[np.float64], r: NDArray[np.float64],
     g = np.where(free, np.einsum("kni,kn->ki", jac, r), 0.0)
     diag = a[:, idx, idx]
     curv = np.maximum(diag, 1e-12 * np.maximum(diag.max(axis=1, keepdims=True), 1e-300))
-    mus = np.array((1e-12, *DAMPINGS))
+    mus = np.array((1e-12, *dampings))
     mats = a[:, None] + mus[None, :, None, None] * (curv[:, None, :, None] * np.eye(d))
     with np.errstate(all="ignore"):
         steps = -np.linalg.solve(mats, np.broadcast_to(g[:, None, :, None],
                                                        (k, mus.size, d, 1)))[..., 0]
     gn = steps[:, :1]
-    full = np.concatenate([m * gn for m in GN_MULTIPLES] + [steps[:, 1:]], axis=1)
+    full = np.concatenate([m * gn for m in multiples] + [steps[:, 1:]], axis=1)
     return np.where(np.isfinite(full) & free[:, None, :], full, 0.0)
 
 
@@ -119,21 +128,39 @@ def latin_hypercube(n: int, bounds: tuple[NDArray[np.float64], NDArray[np.float6
     return np.asarray(lo + unit * (hi - lo))
 
 
+def _trust_region(many: ManyResiduals, z0: NDArray[np.float64],
+                  bounds: tuple[NDArray[np.float64], NDArray[np.float64]], max_nfev: int,
+                  tol: float) -> LocalFit:
+    """scipy's trust-region reflective least squares from ``z0`` (imported only here)."""
+    from scipy.optimize import least_squares
+
+    lo, hi = bounds
+    margin = 1e-9 * (hi - lo)
+    fit = least_squares(lambda z: np.asarray(many(z[None, :])[0]),
+                        np.clip(z0, lo + margin, hi - margin), bounds=(lo, hi), method="trf",
+                        diff_step=1e-5, x_scale="jac", ftol=tol, xtol=tol, gtol=tol,
+                        max_nfev=max_nfev)
+    return LocalFit(np.asarray(fit.x), np.asarray(fit.fun), float(fit.cost),
+                    bool(fit.success), int(fit.nfev))
+
+
 def local_fit(many: ManyResiduals, z0: NDArray[np.float64],
               bounds: tuple[NDArray[np.float64], NDArray[np.float64]], *,
               max_iterations: int = 50, tol: float = 1e-8,
-              steps: tuple[float, ...] = JACOBIAN_STEPS, cycles: int = 1) -> LocalFit:
+              steps: tuple[float, ...] = JACOBIAN_STEPS, cycles: int = 1,
+              lean: bool = False) -> LocalFit:
     """Bounded least squares of the residuals ``many`` from ``z0``: :func:`local_fits` of
     one start."""
     z0 = np.asarray(z0, dtype=float)
     return local_fits(many, z0[None, :], bounds, max_iterations=max_iterations, tol=tol,
-                      steps=steps, cycles=cycles)[0]
+                      steps=steps, cycles=cycles, lean=lean)[0]
 
 
 def local_fits(many: ManyResiduals, z0s: NDArray[np.float64],
                bounds: tuple[NDArray[np.float64], NDArray[np.float64]], *,
                max_iterations: int = 50, tol: float = 1e-8,
-               steps: tuple[float, ...] = JACOBIAN_STEPS, cycles: int = 1) -> list[LocalFit]:
+               steps: tuple[float, ...] = JACOBIAN_STEPS, cycles: int = 1,
+               lean: bool = False) -> list[LocalFit]:
     """Bounded least squares of the residuals ``many`` from each row of ``z0s`` ``(k, d)``,
     the ``k`` fits in lockstep: Gauss-Newton steps on central-difference Jacobians, each
     iteration trying several step lengths and Marquardt dampings and keeping the best
@@ -150,10 +177,18 @@ def local_fits(many: ManyResiduals, z0s: NDArray[np.float64],
     passes): a fine step may have led into a valley the coarse one then crosses. Steps
     are projected onto the bounds, and a parameter at a bound that the gradient pushes
     outwards is held there for the iteration. The objective never rises.
+
+    ``lean`` is for a model whose vectors do not batch (each costs a model call, and this
+    method's ``2 d + 10`` vectors an iteration would cost more than they save): each start
+    is then scipy's trust-region reflective least squares with its own forward
+    differences (``diff_step`` 1e-5, ``x_scale="jac"``, tolerances ``tol``, at most
+    ``max_iterations d`` evaluations), as every fit was before the batched model.
     """
     lo, hi = (np.asarray(b, dtype=float) for b in bounds)
     zs = np.clip(np.atleast_2d(np.asarray(z0s, dtype=float)), lo, hi)
     k, d = zs.shape
+    if lean:
+        return [_trust_region(many, z, (lo, hi), max_iterations * d, tol) for z in zs]
     res = np.asarray(many(zs))
     fs = np.einsum("ij,ij->i", res, res)
     level = np.zeros(k, dtype=int)

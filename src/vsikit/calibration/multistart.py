@@ -49,10 +49,12 @@ def multistart(prob: Any, *, n_starts: int, n_candidates: int,
     scores = np.einsum("ij,ij->i", res, res)
     order = np.argsort(scores, kind="stable")[:n_starts]
     many, box = prob.residuals_many, (lo, hi)
-    short = sorted(local_fits(many, cand[order], box, max_iterations=10, tol=1e-4,
-                              steps=JACOBIAN_STEPS[:1]), key=lambda r: float(r.cost))
+    lean = not getattr(getattr(prob, "prob", prob), "batchable", True)
+    short = sorted(local_fits(many, cand[order], box, max_iterations=15 if lean else 10,
+                              tol=1e-4, steps=JACOBIAN_STEPS[:1], lean=lean),
+                   key=lambda r: float(r.cost))
     ends = local_fits(many, np.array([r.x for r in short[:2]]), box, max_iterations=50,
-                      tol=1e-9)
+                      tol=1e-9, lean=lean)
     best = ends[0] if len(ends) == 1 or ends[0].cost <= ends[1].cost + 1e-12 else ends[1]
     return np.asarray(best.x), len(order), bool(best.success)
 

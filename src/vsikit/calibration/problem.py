@@ -154,15 +154,20 @@ class CalibrationProblem:
         self.n_evaluations += 1
         return out
 
-    def simulated_pct_many(self, zs: NDArray[np.float64]) -> NDArray[np.float64]:
-        """:meth:`simulated_pct` of every row of ``zs`` ``(k, d)``: ``(k, n_cuts, n_sieves)``,
-        in one array expression where the model allows it (:mod:`.batched`)."""
-        zs = np.atleast_2d(np.asarray(zs, dtype=float))
+    @property
+    def batchable(self) -> bool:
+        """Whether many vectors cost one model call (:mod:`.batched`), not one each."""
         if self._batched is None:
             from vsikit.calibration.batched import BatchedModel
 
             self._batched = BatchedModel.build(self) or False
-        if self._batched is False:
+        return self._batched is not False
+
+    def simulated_pct_many(self, zs: NDArray[np.float64]) -> NDArray[np.float64]:
+        """:meth:`simulated_pct` of every row of ``zs`` ``(k, d)``: ``(k, n_cuts, n_sieves)``,
+        in one array expression where the model allows it (:mod:`.batched`)."""
+        zs = np.atleast_2d(np.asarray(zs, dtype=float))
+        if not self.batchable:
             return np.array([self.simulated_pct(z) for z in zs])
         self.n_evaluations += zs.shape[0]
         return self._batched.simulated_pct(zs)
