@@ -40,12 +40,12 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.optimize import OptimizeResult, differential_evolution, least_squares
 
 from vsikit.breakage.appearance import Appearance, CubicAppearance
 from vsikit.breakage.params import RockParameters
 from vsikit.breakage.uncertainty import ParameterUncertainty
 from vsikit.calibration import identify
+from vsikit.calibration.batched import draw_products
 from vsikit.calibration.diagnose import (
     diagnose,
     jacobian,
@@ -53,6 +53,8 @@ from vsikit.calibration.diagnose import (
     sensitivity_pct,
 )
 from vsikit.calibration.doubling import loose_messages, loose_parameters
+from vsikit.calibration.local_fit import JACOBIAN_STEPS, LocalFit, local_fit
+from vsikit.calibration.multistart import de_search, multistart
 from vsikit.calibration.parameters import (
     APPEARANCE_NAMES,
     DEFAULT_VARY_CUBIC,
@@ -71,7 +73,6 @@ from vsikit.calibration.problem import (
 )
 from vsikit.calibration.result import CalibrationResult
 from vsikit.calibration.site import BeltCut, unique_labels
-from vsikit.calibration.stats_subset import qmc  # scipy.stats.qmc, without scipy.stats
 from vsikit.errors import InputError
 from vsikit.materials.models import (
     APPEARANCE_MODELS,
@@ -85,6 +86,9 @@ from vsikit.vsi.bands import BAND_LEVEL, N_DRAWS, prediction_bands
 from vsikit.vsi.crusher import VSICrusher
 from vsikit.vsi.energy import AnalyticEnergy, EnergySource
 
+#: Passes of the final refinement through the Jacobian steps (coarse to fine, again while
+#: a pass gains: :func:`~vsikit.calibration.local_fit.local_fits`).
+REFINE_CYCLES = 3
 #: The stored progeny model of a calibration's appearance over the stream.
 STORED_APPEARANCE = {"t10": "t10-fixed", "t10e": "t10e"}
 
@@ -225,38 +229,18 @@ class Calibrator:
         return messages, hold
 
     # ------------------------------------------------------------------ search
-    def _local(self, prob: Any, z0: NDArray[np.float64],
-               max_nfev_per_param: int = 100, tol: float = 1e-8) -> OptimizeResult:
-        lo, hi = prob.space.z_bounds
-        margin = 1e-9 * (hi - lo)
-        z0 = np.clip(z0, lo + margin, hi - margin)
-        return least_squares(prob.residuals, z0, bounds=(lo, hi), method="trf",
-                             diff_step=1e-5, x_scale="jac", ftol=tol, xtol=tol, gtol=tol,
-                             max_nfev=max_nfev_per_param * len(z0))
+    def _local(self, prob: Any, z0: NDArray[np.float64], max_iterations: int = 50,
+               tol: float = 1e-8, steps: tuple[float, ...] = JACOBIAN_STEPS,
+               cycles: int = 1) -> LocalFit:
+        return local_fit(prob.residuals_many, z0, prob.space.z_bounds,
+                         max_iterations=max_iterations, tol=tol, steps=steps, cycles=cycles,
+                         lean=not getattr(getattr(prob, "prob", prob), "batchable", True))
 
     def _search(self, prob: Any) -> tuple[NDArray[np.float64], int, bool]:
-        lo, hi = prob.space.z_bounds
-        d = len(prob.space.names)
         if self.optimizer == "de":
-            de = differential_evolution(prob.objective, list(zip(lo, hi, strict=True)),
-                                        seed=self.seed, polish=False, tol=1e-6, maxiter=150)
-            res = self._local(prob, np.asarray(de.x))
-            return np.asarray(res.x), 1, bool(res.success)
-        sampler = qmc.LatinHypercube(d=d, seed=np.random.default_rng(self.seed))
-        cand = qmc.scale(sampler.random(self.n_candidates), lo, hi)
-        cand = np.vstack([prob.space.start_z()[None, :], cand])
-        scores = np.array([prob.objective(z) for z in cand])
-        order = np.argsort(scores, kind="stable")[: self.n_starts]
-        # short local runs from every start, then the two best are run to convergence
-        short = sorted((self._local(prob, cand[i], 15, 1e-4) for i in order),
-                       key=lambda r: float(r.cost))
-        best: OptimizeResult | None = None
-        for r in short[:2]:
-            res = self._local(prob, np.asarray(r.x), 50, 1e-7)
-            if best is None or res.cost < best.cost - 1e-12:
-                best = res
-        assert best is not None
-        return np.asarray(best.x), len(order), bool(best.success)
+            return de_search(prob, self._local, self.seed)
+        return multistart(prob, n_starts=self.n_starts, n_candidates=self.n_candidates,
+                          seed=self.seed)
 
     _jacobian = staticmethod(jacobian)
 
@@ -282,7 +266,7 @@ class Calibrator:
         dof = n - p
         if self.prior is not None or note:  # refine: the prior weighted by the scatter
             post.sigma_pct = max(float(np.sqrt(res @ res / max(dof, 1))), MIN_RESIDUAL_SD_PCT)
-            refined = self._local(post, z, 50, 1e-9)
+            refined = self._local(post, z, 50, 1e-9, JACOBIAN_STEPS, REFINE_CYCLES)
             z, success = np.asarray(refined.x), success and bool(refined.success)
             res = prob.residuals(z)
         values = prob.space.values(z)
@@ -347,6 +331,7 @@ class Calibrator:
             determination=det, directions=tuple(directions), derived=tuple(derived),
             sources=dict(self.params_.param_sources))
         self.space_, self._problem = prob.space, prob
+        self._band_models: dict[tuple[Any, ...], VSICrusher] = {}  # drawn machines, reused
         self.uncertainty_: ParameterUncertainty | None = None
         if np.all(np.isfinite(cov_z)) and np.isfinite(s2):
             self.uncertainty_ = ParameterUncertainty.from_arrays(names, z, np.asarray(cov_z, float),
@@ -382,17 +367,28 @@ class Calibrator:
         bounds = dict(zip(space.names, space.bounds, strict=True))
 
         def make(drawn: Mapping[str, float]) -> VSICrusher:
+            key = (rotor_radius_m, *sorted(drawn.items()))  # the same seed: the same draws
+            if key in self._band_models:
+                return self._band_models[key]
             values = dict(fitted)
             values.update({k: float(np.clip(v, *bounds[k])) if k in bounds else v
                            for k, v in drawn.items()})  # draws stay inside the bounds
             if space.beta_sum_one:
                 values["beta4"] = 1.0 - values["beta1"] - values["beta2"] - values["beta3"]
-            return self._problem.crusher(values, rotor_radius_m)
+            model = self._band_models[key] = self._problem.crusher(values, rotor_radius_m)
+            return model
+
+        def products(drawn: Mapping[str, NDArray[np.float64]], grid: Any,
+                     feed_fractions: NDArray[np.float64], speeds: NDArray[np.float64]
+                     ) -> NDArray[np.float64] | None:
+            clipped = {k: np.clip(v, *bounds[k]) if k in bounds else v
+                       for k, v in drawn.items()}  # as make() clips each draw
+            return draw_products(self._problem, clipped, rotor_radius_m, feed_fractions, speeds)
 
         return prediction_bands(self.crusher(rotor_radius_m, float(tip_speeds_m_s[0])), feed,
                                 tip_speeds_m_s, self.uncertainty_, level=level,
                                 n_draws=n_draws, seed=self.seed if seed is None else seed,
-                                make_crusher=make)
+                                make_crusher=make, products=products)
 
     def predict(self, feed: PSD, tip_speed_m_s: float, rotor_radius_m: float) -> PSD:
         """Predicted product PSD of ``feed`` at a tip speed (m/s) and rotor radius (m)."""
