@@ -72,11 +72,12 @@ def test_a_rock_type_band_imports_no_database_layer(tmp_path):
     assert "vsikit.materials.band" in mods and heavy_in(mods, HEAVY) == []
 
 
-def test_calibrate_imports_no_database_layer_or_scipy_stats(tmp_path):
+def test_calibrate_imports_no_database_layer_or_scipy_stats_or_optimize(tmp_path):
     mods = loaded(["calibrate", "examples/sites/diabase_one_feed/site.toml", "--json"],
                   tmp_path / "rocks.sqlite")
-    assert "scipy.optimize" in mods                                # it did fit
-    assert heavy_in(mods, ("sqlalchemy", "pandas", "scipy.stats", "matplotlib")) == []
+    assert "vsikit.calibration.local_fit" in mods                  # it did fit
+    assert heavy_in(mods, ("sqlalchemy", "pandas", "scipy.stats", "scipy.optimize",
+                           "matplotlib")) == []
 
 
 #: A database as schema version 1 wrote it (one row): opening it needs a migration.
