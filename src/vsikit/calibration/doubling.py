@@ -30,14 +30,17 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.optimize import least_squares
 
+from vsikit.calibration.local_fit import local_fit
 from vsikit.calibration.parameters import LOG_PARAMS
 
 #: Share of the residual SD a factor-2 change must raise the data RMS by (%-points/%-points).
 NOISE_SHARE = 0.2
 #: The factors tried.
 FACTORS = (2.0, 0.5)
+#: Relative Jacobian steps of the refits (:func:`~vsikit.calibration.local_fit.local_fit`):
+#: the rise is compared with a share of the noise, not resolved to the last kink.
+REFIT_STEPS = (1e-3,)
 
 
 def within_noise(base_rms_pct: float, changed_rms_pct: float, sd_pct: float) -> bool:
@@ -58,7 +61,7 @@ def _z_of(name: str, value: float) -> float:
 
 def loose_parameters(post: Any, z: NDArray[np.float64], candidates: Sequence[str],
                      values: Mapping[str, float], sd_pct: float,
-                     max_nfev_per_param: int = 30) -> dict[str, tuple[float, ...]]:
+                     max_iterations: int = 30) -> dict[str, tuple[float, ...]]:
     """The ``candidates`` a factor-2 change leaves within the noise, with the factor, the
     refit's data RMS, the MAP's and the residual SD (%-points) that showed it.
 
@@ -84,20 +87,21 @@ def loose_parameters(post: Any, z: NDArray[np.float64], candidates: Sequence[str
             if not lo[i] < zk < hi[i]:
                 continue
 
-            def full(sub: NDArray[np.float64], zk: float = zk, i: int = i,
+            def full(subs: NDArray[np.float64], zk: float = zk, i: int = i,
                      rest: list[int] = rest) -> NDArray[np.float64]:
-                zz = z.copy()
-                zz[i] = zk
-                zz[rest] = sub
+                zz = np.repeat(z[None, :], subs.shape[0], axis=0)
+                zz[:, i] = zk
+                zz[:, rest] = subs
                 return zz
 
-            margin = 1e-9 * (hi[rest] - lo[rest])
-            start = np.clip(z[rest], lo[rest] + margin, hi[rest] - margin)
-            fit = least_squares(lambda s, full=full: post.residuals(full(s)), start,
-                                bounds=(lo[rest], hi[rest]), method="trf", diff_step=1e-5,
-                                x_scale="jac", ftol=1e-6, xtol=1e-6, gtol=1e-6,
-                                max_nfev=max_nfev_per_param * len(rest))
-            rms = data_rms_pct(post.prob.residuals, full(np.asarray(fit.x)))
+            def refit(subs: NDArray[np.float64], full: Callable[..., NDArray[np.float64]]
+                      = full) -> NDArray[np.float64]:
+                return np.asarray(post.residuals_many(full(subs)))
+
+            fit = local_fit(refit, z[rest], (lo[rest], hi[rest]),
+                            max_iterations=max_iterations, tol=1e-6, steps=REFIT_STEPS,
+                            lean=not post.prob.batchable)
+            rms = data_rms_pct(post.prob.residuals, full(np.asarray(fit.x)[None, :])[0])
             if within_noise(base, rms, sd_pct):
                 out[k] = (factor, rms, base, sd_pct)
                 break

@@ -42,10 +42,10 @@ from vsikit.breakage.appearance import (
     T10Appearance,
 )
 from vsikit.breakage.params import RockParameters
+from vsikit.calibration.f_quantile import f_quantile
 from vsikit.calibration.parameters import STRENGTH_NAMES, VSI_NAMES, ParameterSpace
 from vsikit.calibration.prior import Prior
 from vsikit.calibration.site import BeltCut
-from vsikit.calibration.stats_subset import f as f_dist  # scipy.stats.f, without scipy.stats
 from vsikit.errors import InputError
 from vsikit.vsi.crusher import VSICrusher
 from vsikit.vsi.energy import AnalyticEnergy, EnergySource
@@ -135,6 +135,7 @@ class CalibrationProblem:
         self.masks = (self.measured_pct < FULL_PASSING_PCT) | (feed_pct < FULL_PASSING_PCT)
         self.fine_masks = self.masks & (grid.sieves < FINE_LIMIT_MM)[None, :]
         self.n_residuals = int(self.masks.sum() + self.fine_masks.sum())
+        self._batched: Any = None  # the batched model, built on first use (False: none)
 
     def crusher(self, values: dict[str, float], rotor_radius_m: float,
                 tip_speed_m_s: float = 70.0) -> VSICrusher:
@@ -156,6 +157,32 @@ class CalibrationProblem:
             out[idx] = 100.0 * self.grid.passing(frac)
         self.n_evaluations += 1
         return out
+
+    @property
+    def batchable(self) -> bool:
+        """Whether many vectors cost one model call (:mod:`.batched`), not one each."""
+        if self._batched is None:
+            from vsikit.calibration.batched import BatchedModel
+
+            self._batched = BatchedModel.build(self) or False
+        return self._batched is not False
+
+    def simulated_pct_many(self, zs: NDArray[np.float64]) -> NDArray[np.float64]:
+        """:meth:`simulated_pct` of every row of ``zs`` ``(k, d)``: ``(k, n_cuts, n_sieves)``,
+        in one array expression where the model allows it (:mod:`.batched`)."""
+        zs = np.atleast_2d(np.asarray(zs, dtype=float))
+        if not self.batchable:
+            return np.array([self.simulated_pct(z) for z in zs])
+        self.n_evaluations += zs.shape[0]
+        return self._batched.simulated_pct(zs)
+
+    def residuals_many(self, zs: NDArray[np.float64]) -> NDArray[np.float64]:
+        """:meth:`residuals` of every row of ``zs`` ``(k, d)``: ``(k, n_residuals)``."""
+        sim = self.simulated_pct_many(zs)
+        meas = self.measured_pct[None]
+        return np.concatenate([(sim - meas)[:, self.masks],
+                               self.fine_weight * fine_rows(sim[:, self.fine_masks],
+                                                            meas[:, self.fine_masks])], axis=1)
 
     def residual_matrix(self, z: NDArray[np.float64]) -> NDArray[np.float64]:
         """Simulated minus measured passing (%-points) per cut and sieve; 0 off the masks."""
@@ -202,7 +229,7 @@ def fine_weight(prob: CalibrationProblem, z: NDArray[np.float64]) -> tuple[float
         return 1.0, []
     s_p = max(float(np.sqrt(np.mean(passing**2))), MIN_RESIDUAL_SD_PCT)
     s_f = float(np.sqrt(np.mean(fine**2)))
-    limit = FINE_NOMINAL_RATIO**2 * f_dist.ppf(FINE_SCATTER_LEVEL, fine.size, passing.size)
+    limit = FINE_NOMINAL_RATIO**2 * f_quantile(FINE_SCATTER_LEVEL, fine.size, passing.size)
     if (s_f / s_p) ** 2 <= limit:
         return 1.0, []  # within what sieving noise gives both: the nominal weight holds
     w = s_p / s_f
@@ -228,6 +255,15 @@ class Posterior:
         if self.prior is None:
             return r
         return np.concatenate([r, self.prior.rows(self.space.names, z, self.sigma_pct)])
+
+    def residuals_many(self, zs: NDArray[np.float64]) -> NDArray[np.float64]:
+        """:meth:`residuals` of every row of ``zs`` ``(k, d)``: ``(k, n_rows)``."""
+        zs = np.atleast_2d(np.asarray(zs, dtype=float))
+        r = self.prob.residuals_many(zs)
+        if self.prior is None:
+            return r
+        return np.concatenate([r, self.prior.rows(self.space.names, zs, self.sigma_pct)],
+                              axis=1)
 
     def objective(self, z: NDArray[np.float64]) -> float:
         r = self.residuals(z)
