@@ -42,8 +42,7 @@ def _batchable(vsis: Sequence[VSICrusher]) -> bool:
     select by Eq. 1)."""
     first = vsis[0]
     for v in vsis:
-        app: Any = v.appearance_model
-        if v.per_impact_progeny or hasattr(app, "at_energy") or v.rock.selection != "eq1":
+        if not stream_path(v):
             return False
         if (v.energy_source != first.energy_source or v.rotor_radius_m != first.rotor_radius_m
                 or v.impacts != first.impacts
@@ -54,11 +53,13 @@ def _batchable(vsis: Sequence[VSICrusher]) -> bool:
 
 
 def stream_path(vsi: VSICrusher) -> bool:
-    """Whether ``vsi`` takes the stream-wide progeny path: no per-impact t-family, no
-    surface breakage, no energy-dependent appearance (what :func:`stream_products` and
-    the batched path of :func:`products_of_machines` compute)."""
+    """Whether ``vsi`` takes the stream-wide progeny path with Eq. 1's selection: no
+    per-impact t-family, no surface breakage, no energy-dependent appearance, no
+    log-normal strength (what :func:`stream_products` and the batched path of
+    :func:`products_of_machines` compute)."""
     app: Any = vsi.appearance_model
-    return not (vsi.per_impact_progeny or hasattr(app, "at_energy"))
+    return not (vsi.per_impact_progeny or hasattr(app, "at_energy")
+                or vsi.rock.selection != "eq1")
 
 
 def stream_products(template: VSICrusher, grid: SizeGrid, feeds: ArrayLike,
