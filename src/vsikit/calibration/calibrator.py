@@ -68,6 +68,7 @@ from vsikit.calibration.parameters import (
     check_selection,
     default_vary,
 )
+from vsikit.calibration.precheck import precheck
 from vsikit.calibration.prior import Prior, prior_sd_z, table3_prior
 from vsikit.calibration.problem import (
     MIN_RESIDUAL_SD_PCT,
@@ -213,35 +214,14 @@ class Calibrator:
 
     def _precheck(self, cuts: Sequence[BeltCut]) -> tuple[list[str], list[str]]:
         """Messages and parameters to hold because the data cannot identify them."""
-        messages: list[str] = []
-        informative: list[BeltCut] = []
-        for c in cuts:
-            diff = float(np.max(np.abs(c.product.passing_pct - c.feed.passing_pct)))
-            if diff < self.no_breakage_tol_pct:
-                messages.append(f"cut {c.label}: the product equals its feed within "
-                                f"{self.no_breakage_tol_pct:g} %-points (largest "
-                                f"difference {diff:.2g}): no breakage is seen, so this cut "
-                                "only says the threshold lies above its impact energy")
-            else:
-                informative.append(c)
-        if not informative:
-            raise InputError("no cut shows breakage (every product equals its feed): the "
-                             "breakage parameters cannot be calibrated from these data",
-                             field="cuts")
-        speeds = sorted({round(c.tip_speed_m_s, 1) for c in informative})
-        hold: list[str] = []
-        if len(speeds) < 2 and "alpha" in self.vary and "e0_min" in self.vary:
-            hold.append("alpha")
-            a = ParameterSpace.build(["alpha"], self.appearance, self.bounds,
-                                     self._start_values()).fixed["alpha"]
-            start = "the prior's centre" if self.prior is not None else \
-                "the start value; default: the Table 3 median"
-            messages.append(
-                f"only one tip speed ({speeds[0]:g} m/s) shows breakage: E0_min and alpha "
-                "trade off at a single energy and cannot both be identified; alpha is held "
-                f"at {a:g} ({start}) and E0_min, f_mat "
-                "and the appearance are fitted. Add a cut at another speed to fit alpha.")
-        return messages, hold
+        def held(name: str) -> float:
+            return ParameterSpace.build([name], self.appearance, self.bounds,
+                                        self._start_values(),
+                                        selection=self.selection).fixed[name]
+
+        return precheck(cuts, self.vary, self.no_breakage_tol_pct, self.selection, held,
+                        "the prior's centre" if self.prior is not None else
+                        "the start value; default: the Table 3 median")
 
     # ------------------------------------------------------------------ search
     def _local(self, prob: Any, z0: NDArray[np.float64], max_iterations: int = 50,
