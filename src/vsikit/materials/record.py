@@ -18,6 +18,7 @@ from vsikit.materials.models import (
     ModelledRock,
     check_progeny,
     check_sources,
+    check_strength,
     check_surface,
     modelled_rock,
 )
@@ -55,6 +56,16 @@ def _check_text(rec: RockRecord) -> None:
         if bad is not None:
             raise InputError(f"control character {bad!r} (U+{ord(bad):04X}) is not allowed in "
                              "the text", field=key)
+
+
+def _json_object(value: Any, field: str) -> Any:
+    """``value`` as given, or the object a JSON text holds (as a stored column is)."""
+    if not isinstance(value, str):
+        return value
+    try:
+        return json.loads(value)
+    except ValueError:
+        raise InputError("must be a JSON object", field=field) from None
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -110,6 +121,9 @@ class RockRecord:
     param_sources:
         Per parameter, where its value comes from: ``cuts``, ``prior``, ``held``,
         ``published`` or ``unknown``; ``prior`` and ``held`` values never enter a prior.
+    strength:
+        The log-normal strength that selects instead of Eq. 1: ``e50_kj_kg``,
+        ``strength_sd``, ``strength_size_exp`` (a mapping; empty or ``None``: Eq. 1).
     id, created_at:
         Set by the database (``None`` for a record not yet stored); ``created_at`` is UTC.
 
@@ -149,6 +163,7 @@ estimated, got 'guessed'
     progeny_params: Any = ()
     surface: Any = None
     param_sources: Any = ()
+    strength: Any = None
     id: int | None = None
     created_at: datetime | None = field(default=None, compare=False)
 
@@ -210,13 +225,10 @@ estimated, got 'guessed'
         model, pairs = check_progeny(self.progeny_model, dict(self.progeny_params or ()))
         object.__setattr__(self, "progeny_model", model)
         object.__setattr__(self, "progeny_params", pairs)
-        surface = self.surface
-        if isinstance(surface, str):
-            try:
-                surface = json.loads(surface)
-            except ValueError:
-                raise InputError("must be a JSON object", field="surface") from None
-        object.__setattr__(self, "surface", check_surface(surface))
+        object.__setattr__(self, "surface", check_surface(_json_object(self.surface,
+                                                                       "surface")))
+        object.__setattr__(self, "strength", check_strength(_json_object(self.strength,
+                                                                         "strength")))
         object.__setattr__(self, "param_sources",
                            check_sources(dict(self.param_sources or ())))
         if isinstance(self.uncertainty, dict):
@@ -241,7 +253,7 @@ estimated, got 'guessed'
                               convention=self.energy_convention, uncertainty=self.uncertainty,
                               top_size_mm=self.top_size_mm, energy_source=self.energy_source)
         return modelled_rock(base, self.progeny_model, self.progeny_params, self.surface,
-                             self.param_sources)
+                             self.param_sources, self.strength)
 
     @property
     def label(self) -> str:
@@ -267,6 +279,7 @@ estimated, got 'guessed'
             "progeny_model": self.progeny_model, "progeny_params": dict(self.progeny_params),
             "surface": dict(self.surface) if self.surface else None,
             "param_sources": dict(self.param_sources),
+            "strength": dict(self.strength) if self.strength else None,
             "created_at": self.created_at.isoformat() if self.created_at else None,
         }
 

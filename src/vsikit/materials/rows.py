@@ -42,7 +42,7 @@ from vsikit.materials.record import RockRecord
 from vsikit.vsi.energy_id import EnergySourceId
 
 #: The schema version this vsikit writes and reads.
-CURRENT_VERSION = 5
+CURRENT_VERSION = 6
 
 #: The DDL of a new SQLite database at :data:`CURRENT_VERSION`: exactly what SQLAlchemy's
 #: ``Base.metadata.create_all`` issues for :mod:`vsikit.materials.schema`'s tables, in its
@@ -57,7 +57,7 @@ SQLITE_DDL = (
     "\n\tfit_rms_pct FLOAT, \n\tnotes TEXT, \n\tenergy_convention VARCHAR(40), "
     "\n\tflags TEXT, \n\tuncertainty TEXT, \n\tenergy_kind VARCHAR(20), "
     "\n\tenergy_params TEXT, \n\tprogeny_model VARCHAR(40), \n\tprogeny_params TEXT, "
-    "\n\tsurface TEXT, \n\tparam_sources TEXT, \n\tPRIMARY KEY (id)\n)",
+    "\n\tsurface TEXT, \n\tparam_sources TEXT, \n\tstrength TEXT, \n\tPRIMARY KEY (id)\n)",
     "CREATE INDEX ix_rocks_rock_type ON rocks (rock_type)",
     "CREATE UNIQUE INDEX ix_rocks_name ON rocks (name)",
     "CREATE TABLE schema_version (\n\tversion INTEGER NOT NULL, \n\tapplied_at DATETIME, "
@@ -107,7 +107,8 @@ def row_values(rec: RockRecord, created_at: datetime | None = None) -> dict[str,
             "progeny_model": rec.progeny_model,
             "progeny_params": json.dumps(dict(rec.progeny_params)),
             "surface": json.dumps(dict(rec.surface)) if rec.surface else None,
-            "param_sources": json.dumps(dict(rec.param_sources))}
+            "param_sources": json.dumps(dict(rec.param_sources)),
+            "strength": json.dumps(dict(rec.strength)) if rec.strength else None}
 
 
 def to_record(row: Any) -> RockRecord:
@@ -130,7 +131,7 @@ def to_record(row: Any) -> RockRecord:
         energy_source=stored_source(row.energy_kind, row.energy_params).text,
         progeny_model=row.progeny_model or "cubic",
         progeny_params=json.loads(row.progeny_params or "{}"), surface=row.surface,
-        param_sources=json.loads(row.param_sources or "{}"))
+        param_sources=json.loads(row.param_sources or "{}"), strength=row.strength)
 
 
 def stored_source(kind: str | None, params: str | None) -> EnergySourceId:

@@ -1,6 +1,6 @@
 """ORM tables of the material database (schema version :data:`CURRENT_VERSION`).
 
-The tables, as of schema version 5:
+The tables, as of schema version 6:
 
 ``rocks``
     one row per rock record (:class:`vsikit.materials.RockRecord`), ``name`` unique;
@@ -79,6 +79,7 @@ class RockRow(Base):
     progeny_params: Mapped[str | None] = mapped_column(Text, nullable=True)
     surface: Mapped[str | None] = mapped_column(Text, nullable=True)
     param_sources: Mapped[str | None] = mapped_column(Text, nullable=True)
+    strength: Mapped[str | None] = mapped_column(Text, nullable=True)
 
 
 class SchemaVersionRow(Base):
