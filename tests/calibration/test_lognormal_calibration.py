@@ -8,7 +8,7 @@ within 8 %) but for 85 m/s fines in one draw (1.65 %-pt against 1.5). On the fin
 feed it does not: two speeds on one 0/16 feed leave the size exponent to the rock type's
 prior (Table 3's Eq. 1 rows read as ``phi`` about 0.9, against the generator's 0.55), so
 its P50 misses by up to +38 % (docs/model.md). Thesis Eq. 1 fitted the same way misses
-the same feed's P20 by up to 19 % and P50 by up to 13 %.
+the same feed's P20 by up to 18 % and P50 by up to 13 %.
 """
 
 from __future__ import annotations
