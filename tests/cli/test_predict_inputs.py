@@ -62,3 +62,35 @@ def test_radius_in_mm_is_refused_not_answered_with_inf(feed_csv: Path) -> None:
     r = run("predict", "--feed", feed_csv, "--rotor-radius-m", 255, "--tip-speed-m-s", 70,
             *ROCK, "--json")
     assert r.exit_code == 2 and "unit mistake" in r.stderr and r.stdout == ""
+
+
+FEED_0_16 = Path(__file__).resolve().parents[2] / "examples" / "feeds" / "feed_0_16.csv"
+
+
+def test_predict_with_a_lognormal_strength_is_the_library_model() -> None:
+    from vsikit.breakage.params import VSI_DEFAULTS, RockParameters
+    from vsikit.psd.io import read_psd_csv
+    from vsikit.vsi import VSICrusher
+
+    r = run("predict", "--feed", FEED_0_16, "--rotor-radius-m", 0.255, "--tip-speed-m-s", 74,
+            "--lognormal", 3.0, 0.5, 0.8, "--progeny", "t10", "--json")
+    assert r.exit_code == 0, r.output
+    out = json.loads(r.stdout)
+    model = {k: v for k, v in VSI_DEFAULTS.items()
+             if k not in ("selection", "e50_kj_kg", "strength_sd", "strength_size_exp")}
+    rock = RockParameters(0.0, 0.0, 0.0, selection="lognormal", e50_kj_kg=3.0,
+                          strength_sd=0.5, strength_size_exp=0.8, **model)  # type: ignore[arg-type]
+    want = VSICrusher(0.255, 74.0, rock).product(read_psd_csv(FEED_0_16))
+    assert out["P50_mm"] == pytest.approx(want.p50_mm, rel=1e-9)
+    assert out["filler_pct"] == pytest.approx(want.filler_pct, rel=1e-9)
+
+
+@pytest.mark.parametrize(("extra", "says"), [
+    (["--lognormal", 3.0, 0.0, 0.8], "strength_sd"),
+    (["--lognormal", 3.0, 0.5, 0.8, *ROCK], "give one rock"),
+    (["--lognormal", 3.0, 0.5, 0.8, "--material", "Granite, Källered (16 mm)"], "one rock"),
+])
+def test_predict_lognormal_refusals_name_the_option(extra: list[object], says: str) -> None:
+    r = run("predict", "--feed", FEED_0_16, "--rotor-radius-m", 0.255, "--tip-speed-m-s", 74,
+            *extra)
+    assert r.exit_code == 2 and "--lognormal" in r.output and says in r.output, r.output

@@ -166,6 +166,11 @@ def predict(
         "--progeny", help="With --f-mat/--e0-min/--alpha: cubic (default; thesis Eq. 2, no "
         "surface breakage) or t10 (the t-family per impact with surface breakage: the model "
         "the database stores with Table 3's rows, which gives a VSI's fines).")] = None,
+    lognormal: Annotated[tuple[float, float, float] | None, typer.Option(
+        "--lognormal", metavar="E50 SIGMA PHI",
+        help="A log-normal strength per size instead of --f-mat/--e0-min/--alpha: the median "
+        "one-impact breakage energy of 10 mm (kJ/kg), the log spread of strengths and the "
+        "size exponent (docs/model.md); with --progeny t10 the VSI model.")] = None,
     impacts: Annotated[int, typer.Option("--impacts", help="Number of impacts k.")] = 1,
     feed_rate: Annotated[float | None, typer.Option("--feed-rate-tph",
                                                     help="Feed rate (t/h).")] = None,
@@ -285,7 +290,12 @@ def predict(
         from vsikit.jobs.energy import EnergyOptions
         from vsikit.jobs.predict import predict_vsi
 
-        if material is None and (fmat is None or e0min is None or alpha is None):
+        if lognormal is not None and (material is not None or any(
+                v is not None for v in (fmat, e0min, alpha))):
+            raise InputError("give one rock: --lognormal, --material or "
+                             "--f-mat/--e0-min/--alpha", field="lognormal")
+        if lognormal is None and material is None and (fmat is None or e0min is None
+                                                       or alpha is None):
             missing = [n for n, v in (("--f-mat", fmat), ("--e0-min", e0min),
                                       ("--alpha", alpha)) if v is None]
             raise InputError(f"missing rock parameters (or --material/--rock-type): "
@@ -303,7 +313,7 @@ def predict(
                            cascade_pct=cascade_pct, mode=mode,
                            allow_energy_mismatch=allow_energy_mismatch,
                            sieves_mm=grid.sieves.tolist() if grid is not None else None,
-                           progeny=progeny)
+                           progeny=progeny, lognormal=lognormal)
         for w in pred.rock_warnings:
             echo(f"warning: {one_line(w)}", err=True)
         feed_psd, summaries = pred.feed, pred.summaries

@@ -58,9 +58,12 @@ def rock_parameters(rock: tuple[float | None, float | None, float | None] | None
                     beta: Sequence[float] | None = None, material: str | None = None, *,
                     db: str | None = None, energy_source: Any = None,
                     allow_energy_mismatch: bool = False, remedy: str | None = None,
-                    progeny: str | None = None) -> Any:
-    """The rock: explicit ``(f_mat, e0_min, alpha)`` with ``beta``, or the database record
-    ``material`` (:func:`vsikit.materials.use.stored_rock`); not both, not neither.
+                    progeny: str | None = None,
+                    lognormal: Sequence[float] | None = None) -> Any:
+    """The rock: explicit ``(f_mat, e0_min, alpha)`` with ``beta``, explicit ``lognormal``
+    ``(e50_kj_kg, strength_sd, strength_size_exp)`` (a log-normal strength per size,
+    :mod:`vsikit.breakage.strength`), or the database record ``material``
+    (:func:`vsikit.materials.use.stored_rock`); exactly one of them.
 
     ``progeny`` (explicit values only): ``"cubic"`` (default: thesis Eq. 2 with ``beta``, no
     surface breakage) or ``"t10"`` (the t-family per impact with surface breakage, the model
@@ -68,18 +71,39 @@ def rock_parameters(rock: tuple[float | None, float | None, float | None] | None
 
     >>> rock_parameters((1.36, 15.45, 0.85), progeny="t10").surface_model.active
     True
+    >>> rock_parameters(lognormal=(3.0, 0.5, 0.8)).selection
+    'lognormal'
     """
     from vsikit.breakage import DEFAULT_BETA, RockParameters
-    from vsikit.breakage.params import PROGENY_MODELS, VSI_DEFAULTS
+    from vsikit.breakage.params import PROGENY_MODELS, STRENGTH_FIELDS, VSI_DEFAULTS
 
     if progeny is not None and progeny not in PROGENY_MODELS:
         raise InputError(f"use {' or '.join(PROGENY_MODELS)}, got {progeny!r}",
                          field="progeny")
 
+    given_eq1 = rock is not None and any(v is not None for v in rock)
+    if lognormal is not None:
+        if material is not None or given_eq1:
+            raise InputError("give one rock: the log-normal strength, f_mat/e0_min/alpha or "
+                             "material", field="lognormal")
+        if len(tuple(lognormal)) != 3:
+            raise InputError("the log-normal strength needs E50 of 10 mm (kJ/kg), its "
+                             "spread and the size exponent", field="lognormal")
+        e50, sd, phi = (float(v) for v in lognormal)
+        b = tuple(float(x) for x in beta) if beta else DEFAULT_BETA
+        try:
+            strong = RockParameters(0.0, 0.0, 0.0, b,  # type: ignore[arg-type]
+                                    selection="lognormal", e50_kj_kg=e50, strength_sd=sd,
+                                    strength_size_exp=phi)
+        except InputError as exc:
+            raise InputError(f"{exc.field}: {exc.message}", field="lognormal") from None
+        model = {k: v for k, v in VSI_DEFAULTS.items() if k not in STRENGTH_FIELDS
+                 and k != "selection"}
+        return strong.with_values(**model) if progeny == "t10" else strong
     if material is not None:
         from vsikit.materials.use import stored_rock
 
-        if rock is not None and any(v is not None for v in rock):
+        if given_eq1:
             raise InputError("give either material or f_mat/e0_min/alpha, not both",
                              field="material")
         if progeny is not None:
@@ -108,7 +132,8 @@ def predict_vsi(feed: Any, rotor_radius_m: float, tip_speeds_m_s: Sequence[float
                 energy: EnergyOptions | None = None, cascade_pct: float = 0.0,
                 mode: str = "rock", allow_energy_mismatch: bool = False,
                 sieves_mm: Sequence[float] | None = None,
-                remedy: str | None = None, progeny: str | None = None) -> Prediction:
+                remedy: str | None = None, progeny: str | None = None,
+                lognormal: Sequence[float] | None = None) -> Prediction:
     """Predict the product at each tip speed.
 
     Parameters
@@ -136,6 +161,9 @@ def predict_vsi(feed: Any, rotor_radius_m: float, tip_speeds_m_s: Sequence[float
         What the refusal of a stored rock of another energy source tells the user to do.
     progeny:
         With explicit values: ``"cubic"`` (default) or ``"t10"`` (:func:`rock_parameters`).
+    lognormal:
+        ``(e50_kj_kg, strength_sd, strength_size_exp)``: a log-normal strength per size
+        instead of Eq. 1 (:func:`rock_parameters`).
     """
     from vsikit import bounds
     from vsikit.psd import PSD, SizeGrid, read_psd
@@ -159,7 +187,7 @@ def predict_vsi(feed: Any, rotor_radius_m: float, tip_speeds_m_s: Sequence[float
         warnings.simplefilter("always")
         params = rock_parameters(rock, beta, material, db=db, energy_source=source,
                                  allow_energy_mismatch=allow_energy_mismatch, remedy=remedy,
-                                 progeny=progeny)
+                                 progeny=progeny, lognormal=lognormal)
         if isinstance(feed, str | Path):
             grid = SizeGrid(tuple(float(v) for v in sieves_mm)) if sieves_mm is not None \
                 else None
