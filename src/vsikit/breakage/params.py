@@ -64,6 +64,20 @@ selection = "lognormal"; give the selection model
                          "give the selection model", file=file, field=f"{prefix}selection")
 
 
+def eq1_placeholders(table: Mapping[str, Any]) -> dict[str, Any]:
+    """``table`` with Eq. 1's ``f_mat``, ``e0_min``, ``alpha`` it leaves out set to 0 when
+    it selects by the log-normal strength (they are then unused); otherwise as given.
+
+    >>> eq1_placeholders({"selection": "LogNormal", "e50_kj_kg": 3.0})["f_mat"]
+    0.0
+    >>> "f_mat" in eq1_placeholders({"e0_min": 15.0})
+    False
+    """
+    if str(table.get("selection", "")).strip().lower() != "lognormal":
+        return dict(table)
+    return {"f_mat": 0.0, "e0_min": 0.0, "alpha": 0.0, **table}
+
+
 @dataclass(frozen=True)
 class RockParameters:
     """Breakage parameters of a rock for the selection-breakage model.

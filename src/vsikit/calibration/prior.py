@@ -214,17 +214,8 @@ def strength_prior(rocks: Sequence[RockParameters], every_rock: Sequence[RockPar
     """
     out: dict[str, tuple[float, float]] = {}
     for k, name in enumerate(STRENGTH_MIN_SD):
-        def counts(r: RockParameters, name: str = name) -> bool:
-            if r.selection == "lognormal":
-                return bool(_evidence([r], name))
-            return all(_evidence([r], n) for n in ("f_mat", "e0_min", "alpha"))
-
-        def values(rs: Sequence[RockParameters], k: int = k) -> NDArray[np.float64]:
-            v = np.array([_strength_values(r)[k] for r in rs], dtype=float)
-            return v[np.isfinite(v)]
-
-        centre = values([r for r in rocks if counts(r)])
-        every = values([r for r in every_rock if counts(r)])
+        centre = _strength_evidence(rocks, k, name)
+        every = _strength_evidence(every_rock, k, name)
         if centre.size == 0:
             centre = every
         if name == "strength_sd" and centre.size < 3:
@@ -233,12 +224,25 @@ def strength_prior(rocks: Sequence[RockParameters], every_rock: Sequence[RockPar
         if centre.size == 0:  # no evidence at all: Table 3's rows
             from vsikit.breakage.params import thesis_table3
 
-            centre = every = values([r.params for r in thesis_table3() if not r.flags])
+            centre = every = _strength_evidence(
+                [r.params for r in thesis_table3() if not r.flags], k, name)
         spread = centre if centre.size >= 3 else every
         s = float(np.std(spread, ddof=1)) if spread.size > 1 else 0.0
         inflate = float(np.sqrt(1.0 + 1.0 / centre.size))
         out[name] = (float(np.median(centre)), max(s * inflate, STRENGTH_MIN_SD[name]))
     return out
+
+
+def _strength_evidence(rocks: Sequence[RockParameters], k: int, name: str
+                       ) -> NDArray[np.float64]:
+    """Item ``k`` of :func:`_strength_values` of the rocks whose value of ``name`` is
+    evidence (a log-normal rock's own label; an Eq. 1 rock none of whose three values is
+    labelled ``prior`` or ``held``), finite values only."""
+    kept = [r for r in rocks if (_evidence([r], name) if r.selection == "lognormal"
+                                 else all(_evidence([r], n) for n in ("f_mat", "e0_min",
+                                                                      "alpha")))]
+    v = np.array([_strength_values(r)[k] for r in kept], dtype=float)
+    return v[np.isfinite(v)]
 
 
 def table3_prior(rock_type: str | None = None, strength: float = 1.0,

@@ -75,7 +75,7 @@ def rock_parameters(rock: tuple[float | None, float | None, float | None] | None
     'lognormal'
     """
     from vsikit.breakage import DEFAULT_BETA, RockParameters
-    from vsikit.breakage.params import PROGENY_MODELS, STRENGTH_FIELDS, VSI_DEFAULTS
+    from vsikit.breakage.params import PROGENY_MODELS, VSI_DEFAULTS
 
     if progeny is not None and progeny not in PROGENY_MODELS:
         raise InputError(f"use {' or '.join(PROGENY_MODELS)}, got {progeny!r}",
@@ -91,15 +91,13 @@ def rock_parameters(rock: tuple[float | None, float | None, float | None] | None
                              "spread and the size exponent", field="lognormal")
         e50, sd, phi = (float(v) for v in lognormal)
         b = tuple(float(x) for x in beta) if beta else DEFAULT_BETA
+        model: dict[str, Any] = dict(VSI_DEFAULTS) if progeny == "t10" else {}
+        model.update(selection="lognormal", e50_kj_kg=e50, strength_sd=sd,
+                     strength_size_exp=phi)
         try:
-            strong = RockParameters(0.0, 0.0, 0.0, b,  # type: ignore[arg-type]
-                                    selection="lognormal", e50_kj_kg=e50, strength_sd=sd,
-                                    strength_size_exp=phi)
+            return RockParameters(0.0, 0.0, 0.0, b, **model)  # type: ignore[arg-type]
         except InputError as exc:
             raise InputError(f"{exc.field}: {exc.message}", field="lognormal") from None
-        model = {k: v for k, v in VSI_DEFAULTS.items() if k not in STRENGTH_FIELDS
-                 and k != "selection"}
-        return strong.with_values(**model) if progeny == "t10" else strong
     if material is not None:
         from vsikit.materials.use import stored_rock
 

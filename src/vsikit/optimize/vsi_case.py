@@ -44,6 +44,7 @@ from vsikit.breakage.params import (
     MODEL_FIELDS,
     RockParameters,
     check_strength_keys,
+    eq1_placeholders,
 )
 from vsikit.errors import InputError, referenced_file
 from vsikit.optimize.spec import check_keys
@@ -137,8 +138,7 @@ def _rock(table: dict[str, Any], base: Path, file: str, seed: int,
                  "beta": tuple(stored.beta), **{k: getattr(stored, k) for k in MODEL_FIELDS},
                  **table}
     beta = table.get("beta", DEFAULT_BETA)
-    if str(table.get("selection", "")).strip().lower() == "lognormal":
-        table = {"f_mat": 0.0, "e0_min": 0.0, "alpha": 0.0, **table}  # Eq. 1's: unused
+    table = eq1_placeholders(table)
     try:
         return RockParameters(
             f_mat=_get(table, "f_mat", file, "rock", required=True),

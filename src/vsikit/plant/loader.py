@@ -239,8 +239,10 @@ def _unit_from_table(name: str, table: dict[str, Any], base: Path, file: str | N
     if kind == "vsi" and "material" in params and any(k not in params for k in rock_keys):
         looked_up = _material_params(name, params, allow, file, db)
         params.update({k: v for k, v in looked_up.items() if k not in params})
-    if kind == "vsi" and str(params.get("selection", "")).strip().lower() == "lognormal":
-        params.update({k: 0.0 for k in rock_keys if k not in params})  # Eq. 1's: unused
+    if kind == "vsi":
+        from vsikit.breakage.params import eq1_placeholders
+
+        params = eq1_placeholders(params)
     if kind == "vsi" and "beta" in params:
         params["beta"] = tuple(float(b) for b in params["beta"])
         if len(params["beta"]) == 4:
