@@ -124,22 +124,6 @@ def products_of_machines(vsis: Sequence[VSICrusher], grid: SizeGrid, feed_fracti
     first = vsis[0]
     if np.any(v < 0) or not np.all(np.isfinite(v)):
         return np.array([m.product_fractions(grid, f, v) for m in vsis])  # its error
-    energies, weights = first.energy_source.class_energies(grid, v, first.rotor_radius_m)
-    conv = first.rock.energy_convention
-    col = {k: np.array([getattr(m.rock, k) for m in vsis])[:, None, None, None]
-           for k in ("f_mat", "e0_min", "alpha")}
-    x = grid.representative_m[None, None, :, None]
-    eye = np.eye(grid.n_classes)
-    big_m = np.array([m.breakage_matrix(grid).T - eye for m in vsis])  # M = b^T - I
-    p: NDArray[np.float64] | None = None
-    for k in range(first.impacts):
-        e = scaled_energies(energies, first.later_impact_energy_ratio**k)
-        s_q = selection(x, e[None], col["f_mat"], col["e0_min"], col["alpha"],
-                        size_unit_m=conv.size_unit_m, energy_unit_j_kg=conv.energy_unit_j_kg)
-        s = np.sum(weights[None] * s_q, axis=-1)  # (machines, speeds, n)
-        if p is None:  # the first impact of a shared feed: p' = f + S diag(f) M
-            p = np.matmul(s, f[None, :, None] * big_m) + f
-        else:  # later impacts: p' = p + (S p) M
-            p = p + np.matmul(s * p, big_m)
-    assert p is not None
-    return p
+    rock_values = {k: [getattr(m.rock, k) for m in vsis] for k in ("f_mat", "e0_min", "alpha")}
+    return stream_products(first, grid, f, v, rock_values,
+                           np.array([m.breakage_matrix(grid) for m in vsis]))
