@@ -49,9 +49,7 @@ class CubicAppearance:
 
     def cumulative(self, xi: NDArray[np.float64]) -> NDArray[np.float64]:
         """``B(xi)`` clipped to [0, 1]."""
-        b1, b2, b3, b4 = self.beta
-        x = np.asarray(xi, dtype=float)
-        return np.clip(b1 + x * (b2 + x * (b3 + x * b4)), 0.0, 1.0)
+        return self.stacked_cumulative(np.array([self.beta]), xi)[0]
 
     @staticmethod
     def stacked_cumulative(betas: NDArray[np.float64], xi: NDArray[np.float64]
