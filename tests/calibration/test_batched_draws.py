@@ -18,7 +18,7 @@ SITE = Path(__file__).resolve().parents[2] / "examples" / "sites" / "diabase_one
 def test_batched_draws_are_the_one_by_one_draws() -> None:
     site = load_site(SITE)
     train, _ = split_cuts(site.cuts, site.train_tip_speeds_m_s)
-    cal = Calibrator(seed=0)
+    cal = Calibrator(appearance="cubic", selection="eq1", seed=0)
     prob = cal.problem(train)
     z = prob.space.start_z()
     d = z.size

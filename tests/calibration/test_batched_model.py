@@ -33,7 +33,7 @@ def test_batched_residuals_are_the_one_by_one_residuals(appearance: str, impacts
     # a second rotor radius: two groups of cuts, each its own array expression
     cuts = cuts + [BeltCut(c.tip_speed_m_s, 0.3, c.feed, c.product, c.label + " r2")
                    for c in cuts[:1]]
-    cal = Calibrator(appearance=appearance, impacts=impacts)
+    cal = Calibrator(selection="eq1", appearance=appearance, impacts=impacts)
     prob = cal.problem(cuts)
     zs = _random_z(prob, 70)  # more than one chunk
     many = prob.residuals_many(zs)
@@ -47,14 +47,14 @@ def test_batched_residuals_are_the_one_by_one_residuals(appearance: str, impacts
 
 def test_models_that_do_not_batch_go_vector_by_vector() -> None:
     cuts = _cuts()
-    prob = Calibrator(appearance="vsi").problem(cuts)
+    prob = Calibrator(selection="eq1", appearance="vsi").problem(cuts)
     zs = _random_z(prob, 3)
     many = prob.residuals_many(zs)
     assert prob._batched is False
     assert np.array_equal(many[2], prob.residuals(zs[2]))
     cascade = [BeltCut(c.tip_speed_m_s, c.rotor_radius_m, c.feed, c.product, c.label,
                        cascade_pct=10.0) for c in cuts]
-    prob = Calibrator().problem(cascade)
+    prob = Calibrator(appearance="cubic", selection="eq1").problem(cascade)
     assert np.array_equal(prob.residuals_many(zs[:1, :5])[0], prob.residuals(zs[0, :5]))
     assert prob._batched is False
 
@@ -85,8 +85,8 @@ def test_local_fit_reaches_scipys_optimum_of_a_calibration() -> None:
     """On the model's kinked objective the batched fit ends no worse than trust-region
     reflective least squares with scipy's own finite differences."""
     for speeds in ((60.0, 80.0), (55.0, 70.0, 85.0)):
-        prob = Calibrator().problem(_cuts(speeds))
-        post = Posterior(prob, Calibrator().prior, 1.0)
+        prob = Calibrator(appearance="cubic", selection="eq1").problem(_cuts(speeds))
+        post = Posterior(prob, Calibrator(appearance="cubic", selection="eq1").prior, 1.0)
         lo, hi = prob.space.z_bounds
         z0 = prob.space.start_z()
         ours = local_fit(post.residuals_many, z0, (lo, hi), max_iterations=50, tol=1e-9)
@@ -104,7 +104,7 @@ def test_batched_band_draws_give_the_machines_bands() -> None:
     from vsikit.calibration import calibrator
 
     cuts = _cuts((60.0, 70.0, 80.0))
-    cal = Calibrator(seed=0).fit([cuts[0], cuts[2]])
+    cal = Calibrator(appearance="cubic", selection="eq1", seed=0).fit([cuts[0], cuts[2]])
     args = (cuts[1].feed, [70.0, 85.0], cuts[1].rotor_radius_m)
     batched = cal.prediction_bands(*args)
     with patch.object(calibrator, "draw_products", lambda *a: None):  # machine by machine
@@ -123,7 +123,7 @@ def test_a_model_the_batched_expression_does_not_reproduce_goes_one_by_one() -> 
 
     from vsikit.calibration import batched
 
-    prob = Calibrator().problem(_cuts())
+    prob = Calibrator(appearance="cubic", selection="eq1").problem(_cuts())
     wrong = batched.stream_products
 
     def halved(template, grid, feeds, speeds, rock, bs):  # type: ignore[no-untyped-def]
@@ -139,9 +139,9 @@ def test_a_model_the_batched_expression_does_not_reproduce_goes_one_by_one() -> 
 def test_a_model_that_does_not_batch_is_fitted_by_trust_region_per_start() -> None:
     from vsikit.calibration.local_fit import local_fits
 
-    prob = Calibrator(appearance="t10e").problem(_cuts((60.0, 80.0)))
+    prob = Calibrator(selection="eq1", appearance="t10e").problem(_cuts((60.0, 80.0)))
     assert not prob.batchable  # energy-dependent progeny: one vector per model call
-    post = Posterior(prob, Calibrator(appearance="t10e").prior, 1.0)
+    post = Posterior(prob, Calibrator(selection="eq1", appearance="t10e").prior, 1.0)
     lo, hi = prob.space.z_bounds
     z0 = prob.space.start_z()
     (ours,) = local_fits(post.residuals_many, z0[None, :], (lo, hi), max_iterations=30,

@@ -39,7 +39,7 @@ def test_recovery_of_held_out_middle_speed(site: str, top: float, seed: int,
     rock = table3(site, top)
     cuts = synthetic_cuts(rock, FEED, SPEEDS, noise_pct=1.0, feed_noise_pct=feed_noise,
                           seed=seed)
-    cal = Calibrator(seed=0).fit([cuts[0], cuts[2]])
+    cal = Calibrator(appearance="cubic", selection="eq1", seed=0).fit([cuts[0], cuts[2]])
     # training RMS near the noise level (not below it: no overfitting; not far above)
     assert 0.6 < cal.result_.rms_total_pct < 1.3
     pred = cal.predict(cuts[1].feed, SPEEDS[1], RADIUS)
@@ -52,7 +52,7 @@ def test_recovery_of_held_out_middle_speed(site: str, top: float, seed: int,
 def test_noise_free_fit_reproduces_the_cuts() -> None:
     rock = table3("Kiruna", 10.0)
     cuts = synthetic_cuts(rock, FEED, SPEEDS, noise_pct=0.0, seed=0)
-    cal = Calibrator(seed=0).fit([cuts[0], cuts[2]])
+    cal = Calibrator(appearance="cubic", selection="eq1", seed=0).fit([cuts[0], cuts[2]])
     assert cal.result_.rms_total_pct < 0.1
     # the objective: Eq. 3 over the cumulative passing plus the fine end's log-ratio rows
     cumulative = sum(float(np.nansum(r**2)) for r in cal.result_.residuals.values())
@@ -63,15 +63,15 @@ def test_noise_free_fit_reproduces_the_cuts() -> None:
 
 def test_same_seed_same_parameters() -> None:
     cuts = synthetic_cuts(table3("Ubbarp", 19.0), FEED, SPEEDS, noise_pct=1.0, seed=4)
-    a = Calibrator(seed=3).fit([cuts[0], cuts[2]])
-    b = Calibrator(seed=3).fit([cuts[0], cuts[2]])
+    a = Calibrator(appearance="cubic", selection="eq1", seed=3).fit([cuts[0], cuts[2]])
+    b = Calibrator(appearance="cubic", selection="eq1", seed=3).fit([cuts[0], cuts[2]])
     assert a.params_ == b.params_
     assert a.stderr_ == pytest.approx(b.stderr_, nan_ok=True)
 
 
 def test_stderr_and_result_fields() -> None:
     cuts = synthetic_cuts(table3("Ubbarp", 19.0), FEED, SPEEDS, noise_pct=1.0, seed=5)
-    cal = Calibrator(seed=0).fit([cuts[0], cuts[2]])
+    cal = Calibrator(appearance="cubic", selection="eq1", seed=0).fit([cuts[0], cuts[2]])
     assert set(cal.result_.varied) == {"f_mat", "e0_min", "alpha", "beta2", "beta3"}
     assert np.isnan(cal.stderr_["beta1"])  # held, not estimated
     assert 0 < cal.stderr_["beta4"] < 10  # derived from beta2, beta3 (delta method)
@@ -83,7 +83,7 @@ def test_stderr_and_result_fields() -> None:
 def test_one_cut_holds_alpha_and_says_so() -> None:
     rock = table3("Kiruna", 10.0)
     cuts = synthetic_cuts(rock, FEED, SPEEDS, noise_pct=0.5, seed=0)
-    cal = Calibrator(seed=0).fit([cuts[1]])
+    cal = Calibrator(appearance="cubic", selection="eq1", seed=0).fit([cuts[1]])
     assert "alpha" not in cal.result_.varied
     assert cal.params_.alpha == pytest.approx(table3_prior().mean["alpha"])  # the start
     assert any("only one tip speed" in m and "alpha is held" in m for m in cal.result_.messages)
@@ -93,12 +93,12 @@ def test_product_equal_to_feed_is_reported() -> None:
     rock = table3("Kiruna", 10.0)
     cuts = synthetic_cuts(rock, FEED, SPEEDS, noise_pct=0.5, seed=0)
     dead = BeltCut(79.0, RADIUS, cuts[2].feed, cuts[2].feed, "79 m/s (no breakage)")
-    cal = Calibrator(seed=0).fit([cuts[0], dead])
+    cal = Calibrator(appearance="cubic", selection="eq1", seed=0).fit([cuts[0], dead])
     msgs = " ".join(cal.result_.messages)
     assert "79 m/s (no breakage): the product equals its feed" in msgs
     assert "only one tip speed (69 m/s)" in msgs and "alpha" not in cal.result_.varied
     with pytest.raises(InputError, match="no cut shows breakage"):
-        Calibrator().fit([dead])
+        Calibrator(appearance="cubic", selection="eq1").fit([dead])
 
 
 def test_saturated_classes_flag_f_mat() -> None:
@@ -106,28 +106,30 @@ def test_saturated_classes_flag_f_mat() -> None:
     rock = RockParameters(f_mat=5.0, e0_min=5.0, alpha=0.8)
     feed = RosinRammler(12.0, 2.5).to_psd()
     cuts = synthetic_cuts(rock, feed, (69.0, 79.0), noise_pct=0.5, seed=0)
-    cal = Calibrator(seed=0, vary=["f_mat", "e0_min", "alpha"]).fit(cuts)
+    cal = Calibrator(appearance="cubic", selection="eq1", seed=0, vary=["f_mat", "e0_min",
+                     "alpha"]).fit(cuts)
     msgs = " ".join(cal.result_.messages)
     assert "f_mat" in msgs and ("poorly identified" in msgs or "bounded, not pinned" in msgs)
 
 
 def test_t10_appearance_and_settings_errors() -> None:
     cuts = synthetic_cuts(table3("Kiruna", 10.0), FEED, SPEEDS, noise_pct=0.5, seed=0)
-    cal = Calibrator(appearance="t10", seed=0).fit([cuts[0], cuts[2]])
+    cal = Calibrator(selection="eq1", appearance="t10", seed=0).fit([cuts[0], cuts[2]])
     assert cal.result_.rms_total_pct < 2.0
     assert "t10" in cal.result_.varied
     with pytest.raises(InputError, match="beta4 follows"):
-        Calibrator(vary=["beta4"]).fit(cuts)
+        Calibrator(appearance="cubic", selection="eq1", vary=["beta4"]).fit(cuts)
     with pytest.raises(InputError, match="unknown optimizer"):
-        Calibrator(optimizer="magic")
+        Calibrator(appearance="cubic", selection="eq1", optimizer="magic")
     with pytest.raises(InputError, match="not fitted"):
-        Calibrator().predict(FEED, 70.0, RADIUS)
+        Calibrator(appearance="cubic", selection="eq1").predict(FEED, 70.0, RADIUS)
 
 
 def test_de_optimizer_reaches_a_comparable_fit() -> None:
     cuts = synthetic_cuts(table3("Ubbarp", 19.0), FEED, SPEEDS, noise_pct=1.0, seed=2)
-    ms = Calibrator(seed=0).fit([cuts[0], cuts[2]])
-    de = Calibrator(seed=0, optimizer="de").fit([cuts[0], cuts[2]])
+    ms = Calibrator(appearance="cubic", selection="eq1", seed=0).fit([cuts[0], cuts[2]])
+    de = Calibrator(appearance="cubic", selection="eq1", seed=0, optimizer="de").fit([cuts[0],
+                    cuts[2]])
     assert ms.result_.objective < 1.15 * de.result_.objective
 
 
@@ -141,7 +143,7 @@ def test_held_out_against_noisy_measurement_median_over_draws() -> None:
     errs = []
     for seed in range(6):
         cuts = synthetic_cuts(rock, FEED, SPEEDS, noise_pct=1.0, seed=seed)
-        cal = Calibrator(seed=0).fit([cuts[0], cuts[2]])
+        cal = Calibrator(appearance="cubic", selection="eq1", seed=0).fit([cuts[0], cuts[2]])
         pred = cal.predict(cuts[1].feed, SPEEDS[1], RADIUS)
         errs.append([abs(pred.pxx_mm(x) / cuts[1].product.pxx_mm(x) - 1.0) for x in (20, 50, 80)])
     med = np.median(np.array(errs), axis=0)
@@ -167,7 +169,8 @@ def test_stderr_matches_the_scatter_over_noise_draws() -> None:
     for seed in range(n):
         cuts = synthetic_cuts(rock, feed, (55.0, 65.0, 80.0), noise_pct=1.0,
                               feed_noise_pct=0.0, seed=seed, sieving=True)
-        cal = Calibrator(seed=0, vary=names, start=start, prior=None).fit(cuts)
+        cal = Calibrator(appearance="cubic", selection="eq1", seed=0, vary=names, start=start,
+                         prior=None).fit(cuts)
         values = {**cal.params_.as_dict(), "beta2": cal.params_.beta[1]}
         vals.append([values[k] for k in names])
         ses.append([cal.stderr_[k] for k in names])
@@ -180,7 +183,8 @@ def test_stderr_matches_the_scatter_over_noise_draws() -> None:
     # the errors scale with the residual noise: half the noise, about half the error
     half = synthetic_cuts(rock, feed, (55.0, 65.0, 80.0), noise_pct=0.5, feed_noise_pct=0.0,
                           seed=0, sieving=True)
-    se_half = Calibrator(seed=0, vary=names, start=start, prior=None).fit(half).stderr_
+    se_half = Calibrator(appearance="cubic", selection="eq1", seed=0, vary=names, start=start,
+                         prior=None).fit(half).stderr_
     scale = np.array(ses[0]) / np.array([se_half[k] for k in names])
     assert np.all((scale > 1.5) & (scale < 2.7)), scale
 

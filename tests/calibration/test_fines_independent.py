@@ -63,7 +63,7 @@ def test_fit_saved_and_predicted_by_name_gets_the_fines(db_path):
     cuts = [BeltCut(v, RADIUS, feed_m, PSD.from_passing(
         SIEVES_MM, _noisy(100 * product_passing(SIEVES_MM, feed_a / 100, v), rng),
         name=f"{v:g}"), f"{v:g} m/s") for v in (69.0, 79.0)]
-    cal = Calibrator(seed=0, appearance="vsi", rock_type="granite").fit(cuts)
+    cal = Calibrator(selection="eq1", seed=0, appearance="vsi", rock_type="granite").fit(cuts)
     p = cal.params_
     with MaterialDatabase.open(db_path) as db:
         db.add(RockRecord(name="Granite, independent", rock_type="granite", f_mat=p.f_mat,

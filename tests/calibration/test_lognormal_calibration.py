@@ -66,7 +66,8 @@ def test_one_speed_holds_the_size_exponent():
     rock = RockParameters(0.0, 0.0, 0.0, selection="lognormal", e50_kj_kg=3.0,
                           strength_sd=0.5, strength_size_exp=0.8)
     cuts = synthetic_cuts(rock, read_psd_csv(FEED_CSV), [74.0], noise_pct=0.5, seed=1)
-    res = Calibrator(seed=0, selection="lognormal", n_candidates=32, n_starts=3).fit(
+    res = Calibrator(appearance="cubic", seed=0, selection="lognormal", n_candidates=32,
+                     n_starts=3).fit(
         cuts).result_
     assert "strength_size_exp" in res.held and "strength_size_exp" not in res.varied
     assert any("E50 and strength_size_exp trade off" in m for m in res.messages)

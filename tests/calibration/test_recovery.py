@@ -49,7 +49,8 @@ def test_intervals_and_bands_cover_the_truth(noise_pct: float) -> None:
         cuts = synthetic_cuts(TRUE, FEED, SPEEDS, noise_pct=noise_pct, feed_noise_pct=0.0,
                               seed=seed)
         train = [cuts[0], cuts[2]]
-        cal = Calibrator(seed=0, prior=prior, n_candidates=32, n_starts=3).fit(train)
+        cal = Calibrator(appearance="cubic", selection="eq1", seed=0, prior=prior,
+                         n_candidates=32, n_starts=3).fit(train)
         res = cal.result_
         inside.append([d.interval[0] <= TRUE_VALUES[k] <= d.interval[1]
                        for k, d in res.determination.items()])

@@ -69,7 +69,8 @@ def test_a_parameter_labelled_cuts_moves_the_fit_when_doubled() -> None:
             if not lo < value < hi:
                 continue
             start = {**res.values, k: value}
-            refit = Calibrator(seed=0, prior=PRIOR, n_candidates=16, n_starts=2, start=start,
+            refit = Calibrator(appearance="cubic", selection="eq1", seed=0, prior=PRIOR,
+                               n_candidates=16, n_starts=2, start=start,
                                vary=[n for n in res.varied if n != k]).fit(
                 synthetic_cuts(TRUE, FEED, [69.0, 79.0], noise_pct=1.0, feed_noise_pct=0.0,
                                seed=3, sieving=True))

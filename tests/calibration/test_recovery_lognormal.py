@@ -33,7 +33,7 @@ def test_lognormal_parameters_labelled_cuts_cover_the_truth() -> None:
     for seed in range(20):
         cuts = synthetic_cuts(TRUE, FEED, [69.0, 79.0], noise_pct=1.0, feed_noise_pct=0.0,
                               seed=seed, sieving=True)
-        res = Calibrator(seed=0, prior=prior, n_candidates=32, n_starts=3,
+        res = Calibrator(appearance="cubic", seed=0, prior=prior, n_candidates=32, n_starts=3,
                          selection="lognormal").fit(cuts).result_
         for k, d in res.determination.items():
             if res.sources[k] == "cuts":

@@ -40,7 +40,8 @@ def _record(cal: Calibrator, name: str) -> RockRecord:
 def fitted() -> tuple[Calibrator, object]:
     feed = read_psd_csv(FEED)
     cuts = synthetic_cuts(TRUE, feed, [69.0, 79.0], noise_pct=0.5, seed=3, appearance=T10E)
-    cal = Calibrator(seed=0, appearance="t10e", n_candidates=32, n_starts=3).fit(cuts)
+    cal = Calibrator(selection="eq1", seed=0, appearance="t10e", n_candidates=32,
+                     n_starts=3).fit(cuts)
     return cal, feed
 
 

@@ -107,7 +107,8 @@ def test_calibrate_on_cuts_at_different_cascade_ratios() -> None:
                             cascade_pct=c))
     # noise-free cuts: no prior, so the fit must return the truth itself (with the default
     # prior, f_mat - which these cuts fix only weakly - is drawn towards the prior's centre)
-    cal = Calibrator(vary=("f_mat", "e0_min", "alpha"), seed=0, prior=None).fit(cuts)
+    cal = Calibrator(appearance="cubic", selection="eq1", vary=("f_mat", "e0_min", "alpha"),
+                     seed=0, prior=None).fit(cuts)
     got = cal.params_
     assert got.f_mat == pytest.approx(0.9, rel=0.02)
     assert got.e0_min == pytest.approx(18.0, rel=0.02)
@@ -115,7 +116,8 @@ def test_calibrate_on_cuts_at_different_cascade_ratios() -> None:
     assert cal.result_.rms_total_pct < 0.05
     # the same cuts read as full-rotor cuts fit worse: the cascade matters to the model
     plain = [BeltCut(c.tip_speed_m_s, 0.255, c.feed, c.product, c.label) for c in cuts]
-    wrong = Calibrator(vary=("f_mat", "e0_min", "alpha"), seed=0, prior=None).fit(plain)
+    wrong = Calibrator(appearance="cubic", selection="eq1", vary=("f_mat", "e0_min", "alpha"),
+                       seed=0, prior=None).fit(plain)
     assert wrong.result_.rms_total_pct > 10 * cal.result_.rms_total_pct
 
 

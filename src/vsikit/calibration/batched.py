@@ -27,7 +27,7 @@ Examples
 >>> from vsikit.calibration import Calibrator, synthetic_cuts
 >>> cuts = synthetic_cuts(RockParameters(0.4, 17.0, 0.88), RosinRammler(6.0, 1.2).to_psd(),
 ...                       [60.0, 80.0], noise_pct=0.0, seed=1)
->>> prob = Calibrator().problem(cuts)
+>>> prob = Calibrator(selection="eq1", appearance="cubic").problem(cuts)
 >>> zs = prob.space.start_z() + np.array([[0.0] * 5, [0.1, 0.0, 0.0, 0.0, 0.0]])
 >>> many = prob.simulated_pct_many(zs)
 >>> bool(np.max(np.abs(many[1] - prob.simulated_pct(zs[1]))) < 1e-10)

@@ -4,9 +4,9 @@ Scikit-learn style: settings in the constructor, ``fit(cuts)`` returns the calib
 with ``params_`` (:class:`~vsikit.breakage.RockParameters`), ``stderr_`` (standard
 errors from the Jacobian) and ``result_`` (:class:`CalibrationResult`).
 
-The search is bounded least squares (``scipy.optimize.least_squares``, trust-region
-reflective) in the space of :mod:`vsikit.calibration.parameters`, from the best points of
-a Latin hypercube (``seed``) and the default start; ``optimizer="de"`` runs differential
+The search is bounded least squares (a batched Gauss-Newton fit, :mod:`.local_fit`) in
+the space of :mod:`vsikit.calibration.parameters`, from the best points of a Latin
+hypercube (``seed``) and the default start; ``optimizer="de"`` runs differential
 evolution first. Both are deterministic for a given seed.
 
 By default the fit is a MAP estimate with the Gaussian prior of the site's rock type
@@ -26,7 +26,8 @@ Examples
 >>> true = RockParameters(f_mat=0.4, e0_min=17.0, alpha=0.88)
 >>> feed = RosinRammler(6.0, 1.2).to_psd()
 >>> cuts = synthetic_cuts(true, feed, [60.0, 80.0], noise_pct=0.0, seed=1)
->>> cal = Calibrator(seed=0, vary=["f_mat", "e0_min", "alpha"]).fit(cuts)
+>>> cal = Calibrator(seed=0, vary=["f_mat", "e0_min", "alpha"], selection="eq1",
+...                  appearance="cubic").fit(cuts)
 >>> cal.result_.rms_total_pct < 0.05
 True
 """
@@ -64,6 +65,7 @@ from vsikit.calibration.parameters import (
     LOG_PARAMS,
     SELECTION_MODEL_NAMES,
     STRENGTH_NAMES,
+    VSI_NAMES,
     ParameterSpace,
     check_selection,
     default_vary,
@@ -87,6 +89,7 @@ from vsikit.materials.models import (
     check_sources,
     modelled_rock,
 )
+from vsikit.model_defaults import DEFAULT_APPEARANCE, DEFAULT_SELECTION
 from vsikit.psd.distribution import PSD
 from vsikit.vsi.bands import BAND_LEVEL, N_DRAWS, prediction_bands
 from vsikit.vsi.crusher import VSICrusher
@@ -100,13 +103,21 @@ STORED_APPEARANCE = {"t10": "t10-fixed", "t10e": "t10e"}
 
 
 class Calibrator:
-    """Fit f_mat, E0_min, alpha and the appearance to belt cuts.
+    """Fit a rock's selection and progeny to belt cuts.
+
+    By default (every front end's) the log-normal strength per size (``e50_kj_kg``,
+    ``strength_sd``, ``strength_size_exp``) with the rock's t-family per impact and surface
+    breakage (``appearance="vsi"``); ``selection="eq1", appearance="cubic"`` is the
+    thesis's model (Eq. 1 and Eq. 2).
 
     Parameters
     ----------
     vary:
-        Parameters to fit; default f_mat, e0_min, alpha, beta2, beta3 (cubic) or
-        f_mat, e0_min, alpha, t10, t10_shape (t10). The rest are held at ``start``.
+        Parameters to fit; default the selection model's three with the appearance's
+        (:func:`~vsikit.calibration.parameters.default_vary`): e50_kj_kg, strength_sd,
+        strength_size_exp, t10_max, t10_rate_t_kwh, fine_slope, surface_rate_kg_kj (the
+        default), or f_mat, e0_min, alpha, beta2, beta3 (Eq. 1 with the cubic). The rest
+        are held at ``start``.
     bounds:
         Natural-unit bounds per parameter (defaults in ``DEFAULT_BOUNDS``).
     start:
@@ -114,6 +125,7 @@ class Calibrator:
     energy_source:
         Impact-energy source (default: the analytic rock-bed exit energy).
     appearance:
+        ``"vsi"`` (default, :data:`vsikit.model_defaults.DEFAULT_APPEARANCE`),
         ``"cubic"`` (thesis Eq. 2), ``"t10"`` or ``"t10e"`` (energy-dependent t10,
         :class:`~vsikit.breakage.EnergyT10Appearance`) over the stream, or ``"vsi"``: the
         rock's own JK t-family per impact energy and surface breakage
@@ -141,21 +153,23 @@ class Calibrator:
     rock_type:
         Geological type for the default prior.
     selection:
-        ``"eq1"`` (default: thesis Eq. 1, ``f_mat``, ``e0_min``, ``alpha``) or
-        ``"lognormal"``: the log-normal strength per size (``e50_kj_kg``, ``strength_sd``,
-        ``strength_size_exp``, :mod:`vsikit.breakage.strength`), which replace Eq. 1's
-        three in the default ``vary``; its prior takes ``E50_ref`` and the size exponent
+        ``"lognormal"`` (default, :data:`vsikit.model_defaults.DEFAULT_SELECTION`) or
+        ``"eq1"`` (thesis Eq. 1, ``f_mat``, ``e0_min``, ``alpha``). The log-normal
+        strength per size (``e50_kj_kg``, ``strength_sd``, ``strength_size_exp``,
+        :mod:`vsikit.breakage.strength`) replaces Eq. 1's three in the default ``vary``; its
+        prior takes ``E50_ref`` and the size exponent
         from the rock type's Eq. 1 rows (:func:`~vsikit.breakage.strength.eq1_strength`).
     """
 
     def __init__(self, *, vary: Sequence[str] | None = None,
                  bounds: Mapping[str, tuple[float, float]] | None = None,
                  start: RockParameters | Mapping[str, float] | None = None,
-                 energy_source: EnergySource | None = None, appearance: str = "cubic",
-                 optimizer: str = "multistart", n_starts: int = 8, n_candidates: int = 128,
+                 energy_source: EnergySource | None = None,
+                 appearance: str = DEFAULT_APPEARANCE, optimizer: str = "multistart",
+                 n_starts: int = 8, n_candidates: int = 128,
                  seed: int = 0, impacts: int = 1, no_breakage_tol_pct: float = 1.0,
                  beta_sum_one: bool = True, prior: Prior | str | None = "table3",
-                 rock_type: str | None = None, selection: str = "eq1") -> None:
+                 rock_type: str | None = None, selection: str = DEFAULT_SELECTION) -> None:
         if appearance not in APPEARANCE_NAMES:
             raise InputError(f"unknown appearance {appearance!r}; use "
                              f"{', '.join(APPEARANCE_NAMES)}", field="appearance")
@@ -200,6 +214,8 @@ class Calibrator:
             out.update({f"beta{i + 1}": b for i, b in enumerate(s.beta)})
             if s.selection == "lognormal":
                 out.update({k: getattr(s, k) for k in STRENGTH_NAMES})
+            if self.appearance == "vsi" and s.progeny == "t10":
+                out.update({k: getattr(s, k) for k in VSI_NAMES})
             return out
         return {k: float(v) for k, v in self.start.items()}
 

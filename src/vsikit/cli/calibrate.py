@@ -10,8 +10,13 @@ import typer
 from vsikit.cli.common import check_options, check_outputs, echo, emit_json, user_errors
 from vsikit.cli.energy_options import DemKindsOpt, DemStatisticOpt, DemThresholdOpt
 from vsikit.cli.options import REFERENCE_BED_ANGLE_DEG_CLI, REFERENCE_FRICTION_CLI
+from vsikit.model_defaults import DEFAULT_APPEARANCE, DEFAULT_SELECTION
 
-CALIBRATE_HELP = """Calibrate f_mat, E0_min, alpha and the appearance on a site's belt cuts.
+CALIBRATE_HELP = """Calibrate a rock's strength and progeny on a site's belt cuts.
+
+By default the model is a log-normal strength per size (E50 of 10 mm, its spread, a size
+exponent) with the rock's t-family per impact and surface breakage, whose fine end the
+cuts' fines set; --selection eq1 --appearance cubic is the thesis's model (Eq. 1, Eq. 2).
 
 Trains on the lowest and highest tip speeds (or --train), predicts every cut with its
 90 % band, and prints measured against predicted P20/P50/P80. The fit is a MAP estimate
@@ -57,8 +62,10 @@ def calibrate(
     extrapolate: Annotated[list[float] | None, typer.Option(
         "--extrapolate", help="Tip speed (m/s) to predict beyond training (repeatable).")] = None,
     vary: Annotated[str | None, typer.Option(
-        "--vary", help="Comma-separated parameters to fit (default f_mat,e0_min,alpha,"
-                       "beta2,beta3).")] = None,
+        "--vary", help="Comma-separated parameters to fit (default: the selection's three "
+                       "and the progeny's: e50_kj_kg,strength_sd,strength_size_exp,t10_max,"
+                       "t10_rate_t_kwh,fine_slope,surface_rate_kg_kj; with --selection eq1 "
+                       "--appearance cubic f_mat,e0_min,alpha,beta2,beta3).")] = None,
     seed: Annotated[int | None, typer.Option("--seed", help="Random seed (default: the site "
                                                             "file's, else 0).")] = None,
     energy_table: Annotated[Path | None, typer.Option(
@@ -71,13 +78,14 @@ def calibrate(
     bed_angle: Annotated[float, typer.Option("--bed-angle-deg", help="Bed angle (degrees).")
                          ] = REFERENCE_BED_ANGLE_DEG_CLI,
     appearance: Annotated[str, typer.Option(
-        "--appearance", help="Progeny model: cubic (thesis Eq. 2), t10, t10e (t10 = "
-                             "A (1 - exp(-b E)) at the stream's mean energy), or vsi (the "
-                             "t-family per impact and surface breakage).")] = "cubic",
+        "--appearance", help="Progeny model: vsi (the t-family per impact and surface "
+                             "breakage), cubic (thesis Eq. 2), t10, or t10e (t10 = "
+                             "A (1 - exp(-b E)) at the stream's mean energy).")
+    ] = DEFAULT_APPEARANCE,
     selection: Annotated[str, typer.Option(
-        "--selection", help="Selection model: eq1 (thesis Eq. 1: f_mat, E0_min, alpha) or "
-                            "lognormal (a log-normal strength per size: E50 of 10 mm in "
-                            "kJ/kg, its spread, a size exponent).")] = "eq1",
+        "--selection", help="Selection model: lognormal (a log-normal strength per size: "
+                            "E50 of 10 mm in kJ/kg, its spread, a size exponent) or eq1 "
+                            "(thesis Eq. 1: f_mat, E0_min, alpha).")] = DEFAULT_SELECTION,
     no_prior: Annotated[bool, typer.Option(
         "--no-prior", help="Plain least squares, without the rock type's prior.")] = False,
     prior_strength: Annotated[float, typer.Option(

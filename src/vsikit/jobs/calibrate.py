@@ -19,6 +19,7 @@ from typing import Any
 from vsikit.errors import InputError
 from vsikit.jobs.cut_roles import check_products
 from vsikit.jobs.energy import EnergyOptions
+from vsikit.model_defaults import DEFAULT_APPEARANCE, DEFAULT_SELECTION
 
 
 @dataclass(frozen=True)
@@ -82,10 +83,10 @@ def calibrate_site(site_file: str | Path, *, db: str | None = None,
                    train_tip_speeds_m_s: Sequence[float] | None = None,
                    extrapolate_tip_speeds_m_s: Sequence[float] | None = None,
                    vary: Sequence[str] | None = None, seed: int | None = None,
-                   energy: EnergyOptions | None = None, appearance: str = "cubic",
+                   energy: EnergyOptions | None = None, appearance: str = DEFAULT_APPEARANCE,
                    prior: bool = True, prior_strength: float = 1.0,
                    record_name: str | None = None, force: bool = False,
-                   label: str | None = None, selection: str = "eq1") -> CalibrationRun:
+                   label: str | None = None, selection: str = DEFAULT_SELECTION) -> CalibrationRun:
     """Fit a site's cuts and validate the fit on every cut.
 
     Parameters
@@ -106,7 +107,8 @@ def calibrate_site(site_file: str | Path, *, db: str | None = None,
     energy:
         The energy source (default: the analytic exit energy of the reference machine).
     appearance:
-        ``cubic``, ``t10``, ``t10e`` or ``vsi``.
+        ``vsi`` (default: the t-family per impact and surface breakage), ``cubic`` (thesis
+        Eq. 2), ``t10`` or ``t10e``.
     prior, prior_strength:
         Fit with the prior of the site's rock type (MAP), its precision scaled by
         ``prior_strength``; ``prior=False``: plain least squares.
@@ -117,7 +119,7 @@ def calibrate_site(site_file: str | Path, *, db: str | None = None,
     label:
         How errors name the site file (default its path).
     selection:
-        ``eq1`` (thesis Eq. 1) or ``lognormal`` (a log-normal strength per size).
+        ``lognormal`` (default: a log-normal strength per size) or ``eq1`` (thesis Eq. 1).
     """
     from vsikit.calibration import Calibrator, load_site, validate
     from vsikit.calibration.prior import site_prior

@@ -243,7 +243,8 @@ def load_vsi_case(path: str | Path, seed: int = 0, db: str | None = None) -> VSI
 
 
 def calibrate_site(path: str | Path, seed: int = 0) -> tuple[Any, Any]:
-    """Load a site file and calibrate its rock on its belt cuts (``Calibrator(seed=seed)``).
+    """Load a site file and calibrate its rock on its belt cuts (``Calibrator(seed=seed)``:
+    the default selection and progeny, as ``vsikit calibrate`` fits them).
 
     Returns ``(site, fitted calibrator)``.
     """

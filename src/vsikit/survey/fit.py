@@ -130,8 +130,9 @@ def fit_vsi(rec: Reconciliation, name: str, seed: int = 0, fit_f_mat: bool = Fal
     level, spread = ("e50_kj_kg", "strength_sd") if lognormal else ("e0_min", "f_mat")
     names: tuple[str, ...] = (spread, level) if fit_f_mat else (level,)
     cal = Calibrator(vary=names, start=crusher.rock, energy_source=crusher.energy_source,
-                     impacts=unit.impacts, seed=seed,
-                     selection=crusher.rock.selection).fit([cut])
+                     impacts=unit.impacts, seed=seed, selection=crusher.rock.selection,
+                     appearance="vsi" if crusher.rock.progeny == "t10" else "cubic",
+                     ).fit([cut])
     notes = list(cal.result_.messages)
     if not fit_f_mat:
         notes.insert(0, f"one survey is one tip speed: {spread} is held at the plant file's "
