@@ -29,7 +29,8 @@ def test_saving_a_fit_and_calibrating_again_does_not_shrink_the_uncertainty(tmp_
     first = _fit(db, "--save", "--force")
     again = _fit(db, "--save", "--force", "--replace")
     renamed = _fit(db, "--save", "--force", "--name", "my porphyry")
-    for k in ("f_mat", "e0_min", "alpha"):
+    assert {"e50_kj_kg", "strength_size_exp"} <= set(first["stderr"])  # the default model
+    for k in (n for n, v in first["stderr"].items() if v is not None):
         assert again["stderr"][k] == pytest.approx(first["stderr"][k], rel=1e-9), k
         assert again["params"][k] == pytest.approx(first["params"][k], rel=1e-9), k
         assert renamed["stderr"][k] == pytest.approx(first["stderr"][k], rel=1e-9), k
@@ -50,7 +51,8 @@ def test_demo_and_cli_give_the_same_fit(tmp_path, monkeypatch):
     db = tmp_path / "rocks.sqlite"
     cli = _fit(db)
     cal = calibrate_site(load_site(SITE), str(db)).calibrator
-    for k in ("f_mat", "e0_min", "alpha"):
+    assert cli["stderr"]
+    for k in (n for n, v in cli["stderr"].items() if v is not None):
         assert getattr(cal.params_, k) == pytest.approx(cli["params"][k], rel=1e-9), k
         assert cal.stderr_[k] == pytest.approx(cli["stderr"][k], rel=1e-9), k
 

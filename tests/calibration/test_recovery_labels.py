@@ -38,7 +38,8 @@ def _data_rms(res: object) -> float:
 def _fit(seed: int, **kw: object) -> Calibrator:
     cuts = synthetic_cuts(TRUE, FEED, [69.0, 79.0], noise_pct=1.0, feed_noise_pct=0.0,
                           seed=seed, sieving=True)
-    return Calibrator(seed=0, prior=PRIOR, n_candidates=32, n_starts=3, **kw).fit(cuts)
+    model = {"appearance": "cubic", "selection": "eq1", **kw}  # the thesis's model
+    return Calibrator(seed=0, prior=PRIOR, n_candidates=32, n_starts=3, **model).fit(cuts)
 
 
 @pytest.mark.slow

@@ -15,7 +15,7 @@ EXAMPLES = Path(__file__).resolve().parents[2] / "examples" / "sites"
 @pytest.fixture(scope="module")
 def val_a():
     site = load_site(EXAMPLES / "diabase_one_feed" / "site.toml")
-    return validate(site.cuts, calibrator=Calibrator(appearance="cubic", selection="eq1", seed=0))
+    return validate(site.cuts, calibrator=Calibrator(seed=0))
 
 
 def test_roles_table_and_extrapolation(val_a) -> None:

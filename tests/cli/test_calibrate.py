@@ -172,7 +172,8 @@ def test_save_refuses_an_at_bound_fit_unless_forced(tmp_path: Path) -> None:
     # a threshold steeper in size than the alpha bound (1.5) allows: the fit runs into it
     site = _write_site(tmp_path / "site", RockParameters(1.0, 150.0, 2.2))
     db = tmp_path / "rocks.sqlite"
-    args = ["calibrate", str(site), "--no-prior", "--save", "--db", str(db)]
+    args = ["calibrate", str(site), "--no-prior", "--save", "--db", str(db),
+            "--selection", "eq1", "--appearance", "cubic"]  # the model that made the cuts
     res = runner.invoke(app, args)
     assert res.exit_code == 2, res.output
     # which parameter runs into its bound (alpha or E0_min) depends on the energy source

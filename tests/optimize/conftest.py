@@ -15,8 +15,10 @@ REPO = Path(__file__).resolve().parents[2]
 CASE = REPO / "examples" / "cases" / "vsi_sand.toml"
 SPEC = REPO / "examples" / "specs" / "sand_0_4.toml"
 
-#: The "true" rock behind the synthetic site: a gradual response over 45 - 85 m/s.
-TRUE_ROCK = RockParameters(f_mat=0.3, e0_min=22.0, alpha=0.9)
+#: The "true" rock behind the synthetic site: a gradual response over 45 - 85 m/s, with
+#: vsikit's default progeny (the t-family per impact and surface breakage), the model a
+#: site calibration fits by default.
+TRUE_ROCK = RockParameters(f_mat=0.3, e0_min=22.0, alpha=0.9, progeny="t10")
 
 
 @pytest.fixture

@@ -29,7 +29,7 @@ def test_calibration_section_covers_both_sites(tmp_path: Path) -> None:
     html = rep.write(tmp_path).read_text()
     assert "SYNTHETIC" in html and "held-out" in html
     assert "Synthetic site A" in html and "Synthetic site B" in html
-    assert "f_mat 90 % interval" in html and "What the cuts fix for" in html
+    assert "90 % interval" in html and "e50_kj_kg" in html and "What the cuts fix for" in html
     assert (tmp_path / "calibration_parity.png").stat().st_size > 1000
     assert len(logs) == 2
 

@@ -46,6 +46,7 @@ from vsikit.breakage.appearance import Appearance, CubicAppearance
 from vsikit.breakage.params import RockParameters
 from vsikit.breakage.uncertainty import ParameterUncertainty
 from vsikit.calibration import identify
+from vsikit.calibration.band_covariance import band_covariance
 from vsikit.calibration.batched import draw_products
 from vsikit.calibration.diagnose import (
     diagnose,
@@ -304,8 +305,7 @@ class Calibrator:
         finite = bool(np.all(np.isfinite(cov_z)))
         cov64 = np.asarray(cov_z, dtype=np.float64)
         directions = identify.principal_directions(names, cov64, prior_sd) if finite else []
-        derived = identify.breakage_quantities(prob, z, cov64, prior_sd) \
-            if finite and self.selection == "eq1" else []
+        derived = identify.breakage_quantities(prob, z, cov64, prior_sd) if finite else []
         labels = unique_labels(cuts)
         resm = prob.residual_matrix(z)
         resd = {lab: np.where(prob.masks[i], resm[i], np.nan) for i, lab in enumerate(labels)}
@@ -352,7 +352,13 @@ class Calibrator:
         self._band_models: dict[tuple[Any, ...], VSICrusher] = {}  # drawn machines, reused
         self.uncertainty_: ParameterUncertainty | None = None
         if np.all(np.isfinite(cov_z)) and np.isfinite(s2):
-            self.uncertainty_ = ParameterUncertainty.from_arrays(names, z, np.asarray(cov_z, float),
+            # the bands draw from the Laplace covariance corrected by importance sampling
+            band_post = Posterior(prob, self.prior, float(np.sqrt(s2)))
+            cov_band, _ess, band_notes = band_covariance(band_post, z, np.asarray(cov_z, float),
+                                                         s2, prob.space.z_bounds, self.seed)
+            self.result_ = replace(self.result_, messages=(*self.result_.messages,
+                                                           *band_notes))
+            self.uncertainty_ = ParameterUncertainty.from_arrays(names, z, cov_band,
                                                                  float(np.sqrt(s2)))
             self.params_ = replace(self.params_, uncertainty=self.uncertainty_)
         return self

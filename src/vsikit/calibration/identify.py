@@ -40,8 +40,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from vsikit.breakage.selection import threshold_energy_j_kg
+from vsikit.breakage.strength import lognormal_selection, median_strength_j_kg
 from vsikit.calibration.batched import selections_of_draws
-from vsikit.calibration.parameters import LOG_PARAMS
+from vsikit.calibration.parameters import LOG_PARAMS, STRENGTH_NAMES
 
 #: Level of every interval reported by a calibration.
 LEVEL = 0.9
@@ -330,6 +331,21 @@ def derived_quantity(name: str, fn: Callable[[NDArray[np.float64]], float],
 MIN_CLASS_SHARE = 0.01
 
 
+def lognormal_selections_of_draws(prob: Any, zs: NDArray[np.float64], cut: Any
+                                   ) -> NDArray[np.float64]:
+    """First-impact selection ``(draws, n)`` of ``cut`` under the log-normal strength for
+    each row of ``zs`` (:func:`~vsikit.calibration.batched.selections_of_draws` for Eq. 1):
+    ``S`` per energy quantile of each class, weighted by the quantiles' shares."""
+    values = prob.space.values_many(zs)
+    vsi = prob.crusher(prob.space.values(zs[0]), cut.rotor_radius_m)
+    e, w = vsi.energy_source.class_energies(prob.grid, np.array([cut.tip_speed_m_s]),
+                                            vsi.rotor_radius_m)
+    col = {k: values[k][:, None, None] for k in STRENGTH_NAMES}
+    s_q = lognormal_selection(prob.grid.representative_m[None, :, None], e[0][None],
+                              col["e50_kj_kg"], col["strength_sd"], col["strength_size_exp"])
+    return np.asarray((s_q * w[0][None]).sum(axis=-1))
+
+
 def breakage_quantities(prob: Any, z: NDArray[np.float64], cov_z: NDArray[np.float64],
                         prior_sd_z: NDArray[np.float64],
                         reference_z: NDArray[np.float64] | None = None
@@ -339,7 +355,8 @@ def breakage_quantities(prob: Any, z: NDArray[np.float64], cov_z: NDArray[np.flo
     * the share of each training cut's feed selected for breakage at its tip speed (%,
       first impact);
     * the one-impact energy (J/kg) that breaks half of the size class the cuts see about
-      half broken (``W_min + ln 2 / (f_mat x)``, thesis Eq. 1; the class of the first
+      half broken (``W_min + ln 2 / (f_mat x)`` under thesis Eq. 1, ``E50(x)`` under the
+      log-normal strength; the class of the first
       cut's feed, holding at least :data:`MIN_CLASS_SHARE` of it, whose selection at the
       lowest training speed is nearest 0.5 for the parameters ``reference_z``, default
       ``z``).
@@ -359,8 +376,12 @@ def breakage_quantities(prob: Any, z: NDArray[np.float64], cov_z: NDArray[np.flo
     half = int(np.argmin(np.abs(s_ref - 0.5)))
     x_m = float(grid.representative_m[half])
 
+    lognormal = prob.space.selection == "lognormal"
+
     def e50(zz: NDArray[np.float64]) -> float:
         v = prob.space.values(zz)
+        if lognormal:
+            return float(median_strength_j_kg(x_m, v["e50_kj_kg"], v["strength_size_exp"]))
         conv = prob.crusher(v, cuts[0].rotor_radius_m).rock.energy_convention
         su, eu = conv.size_unit_m, conv.energy_unit_j_kg
         w_min = threshold_energy_j_kg(x_m, v["e0_min"], v["alpha"], size_unit_m=su,
@@ -371,11 +392,13 @@ def breakage_quantities(prob: Any, z: NDArray[np.float64], cov_z: NDArray[np.flo
         return lambda zz: float(100.0 * np.sum(cut.feed.fractions * selected(zz, cut)))
 
     def broken_batch(cut: Any) -> Callable[[NDArray[np.float64]], NDArray[np.float64]]:
-        return lambda zs: 100.0 * np.sum(cut.feed.fractions * selections_of_draws(prob, zs, cut),
-                                         axis=1)
+        draws = lognormal_selections_of_draws if lognormal else selections_of_draws
+        return lambda zs: 100.0 * np.sum(cut.feed.fractions * draws(prob, zs, cut), axis=1)
 
     def e50_batch(zs: NDArray[np.float64]) -> NDArray[np.float64]:
         values = prob.space.values_many(zs)
+        if lognormal:
+            return median_strength_j_kg(x_m, values["e50_kj_kg"], values["strength_size_exp"])
         conv = prob.crusher(prob.space.values(zs[0]), cuts[0].rotor_radius_m
                             ).rock.energy_convention
         su, eu = conv.size_unit_m, conv.energy_unit_j_kg

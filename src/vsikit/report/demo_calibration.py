@@ -41,23 +41,20 @@ def add_calibration_section(rep: Report, examples: Path, log: Callable[[str], No
         val = calibrate_site(site)
         vals[site.name] = val
         cal = val.calibrator
-        rec: dict[str, object] = {"site": site.name, "feed": site.feed_source,
-               "train (m/s)": ", ".join(f"{v:g}" for v in val.train_speeds_m_s)}
-        det = cal.result_.determination
-        for k in ("f_mat", "e0_min", "alpha"):
-            rec[k] = getattr(cal.params_, k)
-            if k in det:
-                lo, hi = det[k].interval
-                rec[f"{k} 90 % interval"] = f"{lo:.3g} - {hi:.3g}"
-                rec[f"{k} from"] = f"{det[k].source} ({det[k].shrinkage:.2f})"
-        rec["train RMS (%-pt)"] = cal.result_.rms_total_pct
-        rec["time (s)"] = cal.result_.elapsed_s
-        params_rows.append(rec)
+        for k, d in cal.result_.determination.items():
+            lo, hi = d.interval
+            params_rows.append({
+                "site": site.name, "feed": site.feed_source,
+                "train (m/s)": ", ".join(f"{v:g}" for v in val.train_speeds_m_s),
+                "parameter": k, "value": d.value, "90 % interval": f"{lo:.3g} - {hi:.3g}",
+                "from": f"{d.source} ({d.shrinkage:.2f})",
+                "train RMS (%-pt)": cal.result_.rms_total_pct})
     sec.table(pd.DataFrame(params_rows), float_format="{:.3g}",
-              caption="Fitted parameters with 90 % intervals (Laplace covariance in the "
-                      "fitted space: log f_mat, log E0_min, alpha) and where each value "
-                      "comes from: the cuts or the prior (posterior SD / prior SD in "
-                      "brackets; above 0.8 the prior).")
+              caption="Fitted parameters of the default model (the log-normal strength per "
+                      "size with the t-family per impact and surface breakage) with 90 % "
+                      "intervals (Laplace covariance in the fitted space: scales in log) and "
+                      "where each value comes from: the cuts or the prior (posterior SD / "
+                      "prior SD in brackets; above 0.8 the prior).")
     for name, val in vals.items():
         t = val.table()
         t.insert(0, "site", name)
