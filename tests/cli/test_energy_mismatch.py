@@ -20,10 +20,8 @@ def _predict(db_path, *extra):
 
 
 def test_saved_mean_rock_refused_with_default_energy_allowed_on_request(db_path, tmp_path):
-    # the mean of every contact is far below what breaks this rock: the fit runs into a
-    # bound and is stored flagged (--force); what matters here is the energy source
-    r = run("calibrate", SITE, *MEAN, "--save", "--force", "--name", "Diabase, mean",
-            "--db", db_path, "--json")
+    r = run("calibrate", SITE, *MEAN, "--save", "--name", "Diabase, mean", "--db", db_path,
+            "--json")
     assert r.exit_code == 0, r.output
     saved = json.loads(r.stdout)["saved"]
     assert saved["energy_source"].startswith("table:statistic=mean,sha256=")

@@ -77,7 +77,7 @@ DEFAULT_BOUNDS: dict[str, tuple[float, float]] = {
     "surface_rate_kg_kj": (1e-4, 0.5),
     "surface_size_ratio": (0.02, 1.0),
     "surface_slope": (0.1, 2.0),
-    "e50_kj_kg": (0.2, 50.0),
+    "e50_kj_kg": (0.02, 50.0),
     "strength_sd": (0.05, 2.0),
     "strength_size_exp": (-0.5, 1.5),
 }

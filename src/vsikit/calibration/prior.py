@@ -39,7 +39,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from vsikit.breakage.appearance import DEFAULT_BETA
-from vsikit.breakage.params import RockParameters
+from vsikit.breakage.params import VSI_DEFAULTS, RockParameters
 from vsikit.breakage.strength import eq1_strength
 from vsikit.calibration.parameters import LOG_PARAMS
 from vsikit.errors import InputError
@@ -66,8 +66,11 @@ APPEARANCE_PRIOR: dict[str, tuple[float, float]] = {
     "t10_max": (0.45, 0.2), "t10_rate": (0.0, 1.0),  # t10_rate in log: 1 t/kWh x/÷ e
     # the rock's t-family and surface breakage (rates in log)
     "t10_rate_t_kwh": (0.0, 1.0), "fine_slope": (0.5, 0.3),
-    "surface_rate_kg_kj": (float(np.log(0.01)), 1.5), "surface_size_ratio": (0.1, 0.05),
-    "surface_slope": (0.5, 0.2),
+    # the surface progeny's shape is held by default at the values every rock of the
+    # database carries (VSI_DEFAULTS), so a fitted rock and a Table 3 row share it
+    "surface_rate_kg_kj": (float(np.log(0.01)), 1.5),
+    "surface_size_ratio": (float(VSI_DEFAULTS["surface_size_ratio"]), 0.015),  # type: ignore[arg-type]
+    "surface_slope": (float(VSI_DEFAULTS["surface_slope"]), 0.2),  # type: ignore[arg-type]
 }
 
 

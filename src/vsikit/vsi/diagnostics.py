@@ -11,7 +11,11 @@ Three situations make a prediction less informative than it looks, and front end
   speed; if they hold most of the feed mass, the product there is the appearance function
   alone and a higher tip speed changes little above the finest saturated size;
 * **outside the calibrated top size**: the feed is coarser than the top size the rock was
-  calibrated on (its record's ``top_size_mm``), so Eq. 1 is extrapolated in size.
+  calibrated on (its record's ``top_size_mm``), so Eq. 1 is extrapolated in size;
+* **size scaling from the prior**: the feed is much finer than the calibration's and the
+  rock's size exponent (``strength_size_exp``, or Eq. 1's ``alpha``) came from the rock
+  type's prior, not from its cuts: two speeds on one feed seldom fix how strength scales
+  with size, and a finer feed's prediction leans on that prior.
 
 Each check returns a :class:`ModelWarning` (a code, a message and numbers) or ``None``.
 
@@ -37,6 +41,7 @@ from typing import Any
 
 import numpy as np
 
+from vsikit.breakage.params import RockParameters
 from vsikit.psd.distribution import PSD
 from vsikit.vsi.crusher import VSICrusher
 
@@ -141,6 +146,29 @@ def top_size_warning(feed: PSD, calibrated_top_size_mm: float | None,
         {"feed_P98_mm": top, "calibrated_top_size_mm": float(calibrated_top_size_mm)})
 
 
+def size_scaling_warning(feed: PSD, rock: RockParameters) -> ModelWarning | None:
+    """Warn when the feed's top size (P98) is well below the rock's calibrated top size and
+    the rock's size exponent is labelled as taken from the prior (or held)."""
+    top_cal = rock.top_size_mm
+    source = getattr(rock, "source", None)
+    if top_cal is None or source is None:
+        return None
+    name = "strength_size_exp" if rock.selection == "lognormal" else "alpha"
+    if source(name) not in ("prior", "held"):
+        return None
+    top = float(feed.pxx_mm(98.0))
+    if top * TOP_SIZE_FACTOR >= top_cal:
+        return None
+    who = f"rock {rock.name}" if rock.name else "the rock"
+    return ModelWarning(
+        "size-scaling-from-prior",
+        f"{who} was calibrated on feeds up to {top_cal:g} mm and its size exponent ({name} "
+        f"= {getattr(rock, name):.3g}) comes from the rock type's prior, not its cuts; this "
+        f"feed reaches {top:.3g} mm (P98), so its breakage leans on that prior: cuts of a "
+        "feed this fine (with the first feed's, in one site file) fix it",
+        {"feed_P98_mm": top, "calibrated_top_size_mm": float(top_cal), "parameter": name})
+
+
 def model_warnings(vsi: VSICrusher, feed: PSD,
                    tip_speeds_m_s: tuple[float, ...] | None = None) -> list[ModelWarning]:
     """Every warning for ``feed`` through ``vsi`` (at its speed, or each of ``tip_speeds``).
@@ -157,4 +185,7 @@ def model_warnings(vsi: VSICrusher, feed: PSD,
     t = top_size_warning(feed, vsi.rock.top_size_mm, vsi.rock.name)
     if t is not None:
         out.append(t)
+    s = size_scaling_warning(feed, vsi.rock)
+    if s is not None:
+        out.append(s)
     return out
