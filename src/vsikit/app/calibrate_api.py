@@ -205,6 +205,32 @@ class CalibrateRequest(BaseModel):
                                                       "of the prior).")
     force: bool = Field(False, description="Fit even when a product is coarser than its "
                                            "feed (as --force).")
+    appearance: str | None = Field(None, description="Progeny model, as --appearance "
+                                                     "(GET /api/calibrate/models lists them; "
+                                                     "default: the command's).")
+    selection: str | None = Field(None, description="Selection model, as --selection: eq1 "
+                                                    "or lognormal (default: the command's).")
+
+
+@router.get("/models", summary="The appearance and selection models a fit may use")
+def models() -> dict[str, Any]:
+    """The choices of ``--appearance`` and ``--selection`` with the defaults of
+    :func:`vsikit.jobs.calibrate.calibrate_site` (what a request without them fits), each
+    model's parameters and every parameter's unit (``-``: dimensionless)."""
+    import inspect
+
+    from vsikit.app.unit_forms import unit_of
+    from vsikit.calibration.parameters import APPEARANCE_NAMES, SELECTION_MODEL_NAMES
+    from vsikit.jobs.calibrate import calibrate_site
+
+    defaults = inspect.signature(calibrate_site).parameters
+    names = [n for group in (*SELECTION_MODEL_NAMES.values(), *APPEARANCE_NAMES.values())
+             for n in group]
+    return {"appearances": {k: list(v) for k, v in APPEARANCE_NAMES.items()},
+            "selections": {k: list(v) for k, v in SELECTION_MODEL_NAMES.items()},
+            "default_appearance": defaults["appearance"].default,
+            "default_selection": defaults["selection"].default,
+            "units": {n: unit_of(n) or "-" for n in dict.fromkeys(names)}}
 
 
 @router.post("/run", summary="Fit a site in the background (vsikit calibrate)")
@@ -213,9 +239,14 @@ def run(ctx: Ctx, req: CalibrateRequest) -> dict[str, Any]:
     ``vsikit calibrate --json``; ``site_file`` is the workspace path)."""
     from vsikit import bounds
     from vsikit.calibration import load_site
+    from vsikit.calibration.parameters import check_appearance, check_selection
     from vsikit.jobs.calibrate import calibrate_site
     from vsikit.jobs.energy import EnergyOptions
 
+    # a bad model fails the request, not the job; left out: calibrate_site's default
+    models = {k: check(v) for k, v, check in (("appearance", req.appearance, check_appearance),
+                                              ("selection", req.selection, check_selection))
+              if v is not None}
     path = ctx.workspace.resolve(req.site_file)
     site = load_site(path)
     for name in ("friction", "bed_angle_deg"):
@@ -236,7 +267,7 @@ def run(ctx: Ctx, req: CalibrateRequest) -> dict[str, Any]:
         out = calibrate_site(path, db=ctx.db_url, train_tip_speeds_m_s=req.train_tip_speeds_m_s
                              or None, seed=req.seed, energy=energy, prior=req.prior,
                              prior_strength=req.prior_strength, record_name=req.record_name,
-                             force=req.force, label=req.site_file).as_dict()
+                             force=req.force, label=req.site_file, **models).as_dict()
         report(1, 1, f"fitted in {out['elapsed_s']:.1f} s")
         return out
 

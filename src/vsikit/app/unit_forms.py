@@ -32,13 +32,15 @@ from vsikit.plant.units import UNIT_TYPES, Unit
 
 #: Parameter-name suffix -> unit shown in the form (longest suffix first).
 SUFFIX_UNITS: tuple[tuple[str, str], ...] = (
-    ("_kwh_t", "kWh/t"), ("_t_m3", "t/m³"), ("_j_kg", "J/kg"), ("_m_s", "m/s"),
+    ("_kwh_t", "kWh/t"), ("_t_kwh", "t/kWh"), ("_kg_kj", "kg/kJ"), ("_kj_kg", "kJ/kg"),
+    ("_t_m3", "t/m³"), ("_j_kg", "J/kg"), ("_m_s", "m/s"),
     ("_tph_mm", "t/h per mm"), ("_tph", "t/h"), ("_mm", "mm"), ("_m2", "m²"),
     ("_kw_per_m2", "kW/m²"), ("_kw", "kW"), ("_deg", "°"), ("_pct", "%"), ("_rpm", "rpm"),
     ("_m", "m"),
 )
 #: Units of the rock parameters, whose names carry none.
-NAMED_UNITS = {"f_mat": "kg/(kJ·mm)", "e0_min": "kJ/kg·mm^alpha", "alpha": "-", "beta": "-"}
+NAMED_UNITS = {"f_mat": "kg/(kJ·mm)", "e0_min": "kJ/kg·mm^alpha", "alpha": "-", "beta": "-",
+               "t10_rate": "t/kWh"}
 _ROLE = re.compile(r":\w+:`~?([^`]*)`")
 _BOUNDS = re.compile(r"must lie in ([\[(][^\])]*[\])])")
 
@@ -48,6 +50,8 @@ def unit_of(param: str) -> str:
 
     >>> unit_of("tip_speed_m_s"), unit_of("apertures_mm"), unit_of("f_mat"), unit_of("k3")
     ('m/s', 'mm', 'kg/(kJ·mm)', '')
+    >>> unit_of("e50_kj_kg"), unit_of("t10_rate_t_kwh"), unit_of("surface_rate_kg_kj")
+    ('kJ/kg', 't/kWh', 'kg/kJ')
     """
     if param in NAMED_UNITS:
         return NAMED_UNITS[param]

@@ -10,6 +10,7 @@ from pydantic import BaseModel, Field
 from vsikit import bounds
 from vsikit.app.context import AppContext, get_ctx
 from vsikit.breakage import DEFAULT_BETA
+from vsikit.breakage.params import STRENGTH_FIELDS
 from vsikit.cli.options import alias
 from vsikit.errors import InputError
 from vsikit.jsonable import to_jsonable
@@ -25,6 +26,12 @@ Ctx = Annotated[AppContext, Depends(get_ctx)]
 
 class PredictRequest(BaseModel):
     """The options of ``vsikit predict``, by the same names (rotor, rock, feed, energy).
+
+    The rock is one of: ``f_mat``, ``e0_min``, ``alpha`` (thesis Eq. 1), the log-normal
+    strength ``e50_kj_kg``, ``strength_sd``, ``strength_size_exp`` (``--lognormal E50 SIGMA
+    PHI``), or ``material``; ``progeny`` (``--progeny``) with the explicit values. Their
+    values are checked by the model (:func:`vsikit.jobs.predict.rock_parameters`), errors
+    naming the field.
 
     ``fmat`` and ``e0min`` are the old names of ``f_mat`` and ``e0_min`` (as ``--fmat`` and
     ``--e0min`` are of the command's options); giving both spellings is an error.
@@ -44,6 +51,20 @@ class PredictRequest(BaseModel):
     alpha: float | None = Field(None, description="Threshold exponent (-).")
     beta: tuple[float, float, float, float] = Field(DEFAULT_BETA,
                                                     description="Cubic appearance beta1..4.")
+    e50_kj_kg: float | None = Field(None, description="A log-normal strength per size "
+                                                      "instead of f_mat/e0_min/alpha (as "
+                                                      "--lognormal): the median one-impact "
+                                                      "breakage energy of 10 mm (kJ/kg).")
+    strength_sd: float | None = Field(None, description="The log spread of strengths (-), "
+                                                        "with e50_kj_kg.")
+    strength_size_exp: float | None = Field(None, description="The size exponent of the "
+                                                              "median strength (-), with "
+                                                              "e50_kj_kg.")
+    progeny: str | None = Field(None, description="With explicit values (as --progeny): "
+                                                  "cubic (default; thesis Eq. 2 with beta, "
+                                                  "no surface breakage) or t10 (the "
+                                                  "t-family per impact with surface "
+                                                  "breakage, the VSI model).")
     material: str | None = Field(None, description="Rock of the material database "
                                                    "(name or id) instead of f_mat/e0_min/"
                                                    "alpha; a calibrated rock with a stored "
@@ -111,15 +132,19 @@ def predict_summary(req: PredictRequest, ctx: AppContext) -> dict[str, Any]:
     _check(req)
     f_mat = alias(req.f_mat, req.fmat, "f_mat", "fmat")
     e0_min = alias(req.e0_min, req.e0min, "e0_min", "e0min")
-    rock = None if req.material is not None and all(
-        v is None for v in (f_mat, e0_min, req.alpha)) else (f_mat, e0_min, req.alpha)
+    strength = {n: getattr(req, n) for n in STRENGTH_FIELDS}
+    lognormal = strength if any(v is not None for v in strength.values()) else None
+    eq1 = (f_mat, e0_min, req.alpha)
+    rock = None if (req.material is not None or lognormal is not None) and all(
+        v is None for v in eq1) else eq1
     pred = predict_vsi(_feed(req, ctx), req.rotor_radius_m, [req.tip_speed_m_s], rock=rock,
                        beta=req.beta, material=req.material, db=ctx.db_url,
                        impacts=req.impacts, feed_rate_tph=req.feed_rate_tph,
                        energy=EnergyOptions(req.impact_energy_j_kg, req.friction,
                                             req.bed_angle_deg),
                        cascade_pct=req.cascade_pct, mode=req.mode,
-                       allow_energy_mismatch=req.allow_energy_mismatch, remedy=APP_REMEDY)
+                       allow_energy_mismatch=req.allow_energy_mismatch, remedy=APP_REMEDY,
+                       progeny=req.progeny, lognormal=lognormal)
     return pred.as_dict()
 
 

@@ -136,6 +136,22 @@ def check_selection(selection: str) -> str:
     return selection
 
 
+def check_appearance(appearance: str) -> str:
+    """The appearance (progeny) model's name, or an error naming the choices.
+
+    >>> check_appearance("vsi")
+    'vsi'
+    >>> check_appearance("jk")  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    vsikit.errors.InputError: field 'appearance': unknown appearance 'jk'; use cubic, t10, ...
+    """
+    if appearance not in APPEARANCE_NAMES:
+        raise InputError(f"unknown appearance {appearance!r}; use "
+                         f"{', '.join(APPEARANCE_NAMES)}", field="appearance")
+    return appearance
+
+
 @dataclass(frozen=True)
 class ParameterSpace:
     """Which parameters vary, their bounds, and the map between natural and fitted values.
@@ -175,9 +191,7 @@ class ParameterSpace:
         With ``beta_sum_one`` (cubic only) beta4 is not fitted but follows as
         ``1 - beta1 - beta2 - beta3``, so the progeny curve reaches 1 at the parent size.
         """
-        if appearance not in APPEARANCE_NAMES:
-            raise InputError(f"unknown appearance {appearance!r}; use "
-                             f"{', '.join(APPEARANCE_NAMES)}", field="appearance")
+        check_appearance(appearance)
         allowed = SELECTION_MODEL_NAMES[check_selection(selection)] + \
             APPEARANCE_NAMES[appearance]
         names = tuple(dict.fromkeys(vary))

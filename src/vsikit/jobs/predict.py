@@ -20,7 +20,7 @@ Examples
 from __future__ import annotations
 
 import warnings
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -59,11 +59,16 @@ def rock_parameters(rock: tuple[float | None, float | None, float | None] | None
                     db: str | None = None, energy_source: Any = None,
                     allow_energy_mismatch: bool = False, remedy: str | None = None,
                     progeny: str | None = None,
-                    lognormal: Sequence[float] | None = None) -> Any:
+                    lognormal: Sequence[float] | Mapping[str, float | None] | None = None
+                    ) -> Any:
     """The rock: explicit ``(f_mat, e0_min, alpha)`` with ``beta``, explicit ``lognormal``
     ``(e50_kj_kg, strength_sd, strength_size_exp)`` (a log-normal strength per size,
     :mod:`vsikit.breakage.strength`), or the database record ``material``
     (:func:`vsikit.materials.use.stored_rock`); exactly one of them.
+
+    ``lognormal`` as the three values in that order (``predict --lognormal``: an error
+    names ``lognormal``) or as a mapping by those names (the app's fields: an error names
+    the value's own name).
 
     ``progeny`` (explicit values only): ``"cubic"`` (default: thesis Eq. 2 with ``beta``, no
     surface breakage) or ``"t10"`` (the t-family per impact with surface breakage, the model
@@ -73,9 +78,14 @@ def rock_parameters(rock: tuple[float | None, float | None, float | None] | None
     True
     >>> rock_parameters(lognormal=(3.0, 0.5, 0.8)).selection
     'lognormal'
+    >>> rock_parameters(lognormal={"e50_kj_kg": 3.0, "strength_sd": 0.0,
+    ...                            "strength_size_exp": 0.8})  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    vsikit.errors.InputError: field 'strength_sd': must be a finite number in (0, 5], got 0.0
     """
     from vsikit.breakage import DEFAULT_BETA, RockParameters
-    from vsikit.breakage.params import PROGENY_MODELS, VSI_DEFAULTS
+    from vsikit.breakage.params import PROGENY_MODELS, STRENGTH_FIELDS, VSI_DEFAULTS
 
     if progeny is not None and progeny not in PROGENY_MODELS:
         raise InputError(f"use {' or '.join(PROGENY_MODELS)}, got {progeny!r}",
@@ -83,13 +93,19 @@ def rock_parameters(rock: tuple[float | None, float | None, float | None] | None
 
     given_eq1 = rock is not None and any(v is not None for v in rock)
     if lognormal is not None:
+        named = isinstance(lognormal, Mapping)  # errors name its keys, else "lognormal"
+        where = STRENGTH_FIELDS[0] if named else "lognormal"
         if material is not None or given_eq1:
             raise InputError("give one rock: the log-normal strength, f_mat/e0_min/alpha or "
-                             "material", field="lognormal")
-        if len(tuple(lognormal)) != 3:
+                             "material", field=where)
+        given: list[float | None] = [lognormal.get(n) for n in STRENGTH_FIELDS] if \
+            isinstance(lognormal, Mapping) else list(lognormal)
+        if len(given) != 3 or any(v is None for v in given):
+            missing = [n for n, v in zip(STRENGTH_FIELDS, given, strict=False) if v is None]
             raise InputError("the log-normal strength needs E50 of 10 mm (kJ/kg), its "
-                             "spread and the size exponent", field="lognormal")
-        e50, sd, phi = (float(v) for v in lognormal)
+                             "spread and the size exponent",
+                             field=missing[0] if named and missing else where)
+        e50, sd, phi = (float(v) for v in given if v is not None)  # all given: checked
         b = tuple(float(x) for x in beta) if beta else DEFAULT_BETA
         model: dict[str, Any] = dict(VSI_DEFAULTS) if progeny == "t10" else {}
         model.update(selection="lognormal", e50_kj_kg=e50, strength_sd=sd,
@@ -97,6 +113,8 @@ def rock_parameters(rock: tuple[float | None, float | None, float | None] | None
         try:
             return RockParameters(0.0, 0.0, 0.0, b, **model)  # type: ignore[arg-type]
         except InputError as exc:
+            if named:
+                raise
             raise InputError(f"{exc.field}: {exc.message}", field="lognormal") from None
     if material is not None:
         from vsikit.materials.use import stored_rock
@@ -131,7 +149,8 @@ def predict_vsi(feed: Any, rotor_radius_m: float, tip_speeds_m_s: Sequence[float
                 mode: str = "rock", allow_energy_mismatch: bool = False,
                 sieves_mm: Sequence[float] | None = None,
                 remedy: str | None = None, progeny: str | None = None,
-                lognormal: Sequence[float] | None = None) -> Prediction:
+                lognormal: Sequence[float] | Mapping[str, float | None] | None = None
+                ) -> Prediction:
     """Predict the product at each tip speed.
 
     Parameters
@@ -160,8 +179,8 @@ def predict_vsi(feed: Any, rotor_radius_m: float, tip_speeds_m_s: Sequence[float
     progeny:
         With explicit values: ``"cubic"`` (default) or ``"t10"`` (:func:`rock_parameters`).
     lognormal:
-        ``(e50_kj_kg, strength_sd, strength_size_exp)``: a log-normal strength per size
-        instead of Eq. 1 (:func:`rock_parameters`).
+        ``(e50_kj_kg, strength_sd, strength_size_exp)``, or a mapping by those names: a
+        log-normal strength per size instead of Eq. 1 (:func:`rock_parameters`).
     """
     from vsikit import bounds
     from vsikit.psd import PSD, SizeGrid, read_psd

@@ -1,7 +1,29 @@
 // Calibrate: upload belt cuts (the user labels the feed and each cut's speed, pre-filled
 // from the names), choose training speeds, fit in the background, save (or force) the rock.
 "use strict";
-const C = {site: null, job: null};
+const C = {site: null, job: null, models: null};
+
+// The choices of --selection and --appearance, the command's defaults pre-selected.
+async function loadModels() {
+  C.models = await api("GET", "/api/calibrate/models");
+  for (const [id, choices, chosen] of [["selection", C.models.selections, C.models.default_selection],
+                                       ["appearance", C.models.appearances, C.models.default_appearance]]) {
+    document.getElementById(id).innerHTML = Object.keys(choices).map(k =>
+      `<option value="${esc(k)}" ${k === chosen ? "selected" : ""}>${esc(k)}</option>`).join("");
+  }
+}
+
+// The fitted table's rows: the selection model's parameters, the appearance's, then any
+// other fitted one (beta2, beta3 of the cubic), each with the value the fit reports.
+function paramRows(r) {
+  const p = r.params, det = r.determination || {}, m = C.models;
+  const own = m.selections[r.selection] || [];
+  const app = r.appearance === "cubic" ? [] : (m.appearances[r.appearance] || []);
+  const value = k => det[k] ? det[k].value : (p[k] !== undefined ? p[k] : (r.appearance_values || {})[k]);
+  return [...new Set([...own, ...app, ...Object.keys(det)])].filter(k => typeof value(k) === "number")
+    .map(k => ({name: k, value: value(k), unit: m.units[k] || "", det: det[k],
+                held: (p.param_sources || {})[k] || "held"}));
+}
 
 // The roles of the picked files: a guess from their names, shown for the user to check.
 async function guessRoles() {
@@ -76,20 +98,23 @@ async function upload() {
 }
 
 function showResult(r) {
-  const p = r.params, det = r.determination || {};
-  const interval = k => det[k] ? `${fmt(det[k].interval_90[0], 3)} – ${fmt(det[k].interval_90[1], 3)}` : "held";
-  const source = k => det[k] ? `${esc(det[k].source)}${det[k].shrinkage == null ? "" : ` (${fmt(det[k].shrinkage, 2)})`}` : "held";
-  const names = ["f_mat", "e0_min", "alpha", ...Object.keys(det).filter(k => k.startsWith("beta") || k.startsWith("t10"))];
+  const p = r.params;
+  const interval = d => d ? `${fmt(d.interval_90[0], 3)} – ${fmt(d.interval_90[1], 3)}` : "–";
+  const source = q => q.det ? `${esc(q.det.source)}${q.det.shrinkage == null ? "" : ` (${fmt(q.det.shrinkage, 2)})`}` : esc(q.held);
+  const beta = r.appearance === "cubic" ?
+    `<tr><td class="text">beta</td><td colspan="4">${p.beta.map(b => fmt(b, 3)).join(", ")}</td></tr>` : "";
   document.getElementById("fit-summary").innerHTML = `<h2>Fit of ${esc(r.site)}${r.synthetic ? " (SYNTHETIC data)" : ""}</h2>
-    <table class="data" id="params-table"><tr><th class="text">parameter</th><th>value</th><th>90 % interval</th>
-    <th class="text">from (posterior SD / prior SD)</th></tr>
-    ${names.map(k => `<tr><td class="text">${k}</td><td class="param" data-param="${k}">${fmt(det[k] ? det[k].value : p[k], 4)}</td>
-      <td>${interval(k)}</td><td class="text source" data-param="${k}">${source(k)}</td></tr>`).join("")}
-    <tr><td class="text">beta</td><td colspan="3">${p.beta.map(b => fmt(b, 3)).join(", ")}</td></tr></table>
+    <p id="fit-models">selection <b>${esc(r.selection)}</b>, appearance <b>${esc(r.appearance)}</b></p>
+    <table class="data" id="params-table"><tr><th class="text">parameter</th><th>value</th><th class="text">unit</th>
+    <th>90 % interval</th><th class="text">from (posterior SD / prior SD)</th></tr>
+    ${paramRows(r).map(q => `<tr><td class="text">${esc(q.name)}</td><td class="param" data-param="${esc(q.name)}">${q.value.toPrecision(4)}</td>
+      <td class="text unit" data-param="${esc(q.name)}">${esc(q.unit)}</td><td>${interval(q.det)}</td>
+      <td class="text source" data-param="${esc(q.name)}">${source(q)}</td></tr>`).join("")}${beta}</table>
     <p id="prior">${esc(r.prior === "none" ? "no prior (plain least squares)" : r.prior)}</p>
     <p>trained on ${r.train_tip_speeds_m_s.join(", ")} m/s; training RMS ${fmt(r.rms_total_pct, 3)} %-points;
-    ${fmt(r.elapsed_s, 2)} s; energy: ${esc(r.energy_source)}. Saved, the rock keeps the fit's parameter
-    uncertainty: the VSI what-if page then shows 90 % prediction bands for it.</p>` + r.messages.map(m => `<div class="err">${esc(m)}</div>`).join("");
+    ${fmt(r.elapsed_s, 2)} s; energy: ${esc(r.energy_source)}. Saved, the rock keeps the fit's selection and
+    progeny models and its parameter uncertainty: the VSI what-if page then shows 90 % prediction bands for it.</p>` +
+    r.messages.map(m => `<div class="err">${esc(m)}</div>`).join("");
   const colors = ["#c0392b", "#2471a3", "#1e8449", "#af601a", "#7d3c98", "#17a589"];
   const traces = [];
   r.curves.forEach((c, i) => {
@@ -125,6 +150,7 @@ async function fit() {
   try {
     const job = await api("POST", "/api/calibrate/run", {site_file: C.site.site_file, train_tip_speeds_m_s: speeds,
       prior: document.getElementById("use-prior").checked, force: document.getElementById("force-fit").checked,
+      selection: document.getElementById("selection").value, appearance: document.getElementById("appearance").value,
       record_name: document.getElementById("record-name").value || null});
     document.getElementById("save-refused").hidden = true;
     document.getElementById("saved").innerHTML = "";
@@ -170,6 +196,7 @@ document.addEventListener("DOMContentLoaded", async () => {
   document.getElementById("save-btn").addEventListener("click", () => save(false));
   document.getElementById("force-save-btn").addEventListener("click", () => save(true));
   document.getElementById("files").addEventListener("change", guessRoles);
+  try { await loadModels(); } catch (e) { status(e.message, true); return; }
   const last = localStorage.getItem("vsikit-calibrate-job");
   if (last) {  // a reload finds the job again
     try { await api("GET", `/api/jobs/${last}`); await follow(last); } catch (e) { localStorage.removeItem("vsikit-calibrate-job"); }

@@ -2,13 +2,35 @@
 "use strict";
 const W = {rocks: [], spec: null, busy: false, again: false};
 
+// The rock of the request: a database rock, or explicit values by the fields of
+// `vsikit predict` (an empty box is sent as null, and the answer names the field).
+function rockRequest() {
+  const source = document.getElementById("rock-source").value;
+  const num = id => { const v = parseFloat(document.getElementById(id).value); return isNaN(v) ? null : v; };
+  if (source === "material") {
+    const rock = W.rocks.find(r => String(r.id) === document.getElementById("rock").value);
+    return {material: rock ? String(rock.id) : null};
+  }
+  const progeny = document.getElementById("progeny").value;
+  if (source === "eq1") return {f_mat: num("f-mat"), e0_min: num("e0-min"), alpha: num("alpha"), progeny: progeny};
+  return {e50_kj_kg: num("e50"), strength_sd: num("strength-sd"), strength_size_exp: num("strength-exp"),
+          progeny: progeny};
+}
+
+function showRockSource() {
+  const source = document.getElementById("rock-source").value;
+  document.getElementById("rock-field").hidden = source !== "material";
+  document.getElementById("eq1-values").hidden = source !== "eq1";
+  document.getElementById("lognormal-values").hidden = source !== "lognormal";
+  document.getElementById("progeny-field").hidden = source === "material";
+}
+
 function request() {
-  const rock = W.rocks.find(r => String(r.id) === document.getElementById("rock").value);
   const rate = parseFloat(document.getElementById("feed-rate").value);
   return {feed: document.getElementById("feed").value,
     rotor_radius_m: parseFloat(document.getElementById("radius").value),
     tip_speed_m_s: parseFloat(document.getElementById("tip-speed").value),
-    material: String(rock.id),
+    ...rockRequest(),
     allow_energy_mismatch: document.getElementById("allow-mismatch").checked,
     feed_rate_tph: isNaN(rate) || rate <= 0 ? null : rate};
 }
@@ -133,10 +155,12 @@ document.addEventListener("DOMContentLoaded", async () => {
   document.getElementById("spec").innerHTML = `<option value="">none</option>` +
     specs.specs.map(f => `<option ${f.endsWith("sand_0_4.toml") ? "selected" : ""}>${esc(f)}</option>`).join("");
   await loadSpec();
-  for (const id of ["tip-speed", "radius", "feed-rate", "screen"]) {
+  for (const id of ["tip-speed", "radius", "feed-rate", "screen", "f-mat", "e0-min", "alpha", "e50",
+                    "strength-sd", "strength-exp"]) {
     document.getElementById(id).addEventListener("input", predict);
   }
-  for (const id of ["rock", "feed", "allow-mismatch"]) document.getElementById(id).addEventListener("change", predict);
+  for (const id of ["rock", "feed", "allow-mismatch", "progeny"]) document.getElementById(id).addEventListener("change", predict);
+  document.getElementById("rock-source").addEventListener("change", () => { showRockSource(); predict(); });
   document.getElementById("spec").addEventListener("change", async () => { await loadSpec(); predict(); });
   predict();
 });
