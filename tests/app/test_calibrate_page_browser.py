@@ -61,8 +61,9 @@ def test_label_feed_fit_with_prior_save_refused_then_forced(
     for k, d in res["determination"].items():
         assert page.inner_text(f'td.source[data-param="{k}"]').startswith(d["source"])
     assert {d["source"] for d in res["determination"].values()} >= {"cuts", "prior"}
-    assert float(page.inner_text('td.param[data-param="f_mat"]')) == pytest.approx(
-        res["params"]["f_mat"], rel=1e-3)
+    for k, d in res["determination"].items():  # the fitted models' values, shown to 4 digits
+        assert float(page.inner_text(f'td.param[data-param="{k}"]')) == pytest.approx(
+            d["value"], rel=1e-3)
 
     page.uncheck("#use-prior")  # plain least squares: alpha at its bound, beta3 undetermined
     fit(page)

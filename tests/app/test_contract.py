@@ -7,9 +7,11 @@ The only keys allowed to differ are named in :data:`DIFFER` with the reason.
 
 Endpoints and their twins:
 
-* ``POST /api/calibrate/run`` (job) - ``vsikit calibrate --json``
+* ``POST /api/calibrate/run`` (job) - ``vsikit calibrate --json`` (also ``--selection
+  lognormal --appearance vsi``)
 * ``POST /api/calibrate/save`` - ``vsikit calibrate --save [--force] --json`` (``saved``)
-* ``POST /api/vsi/predict`` - ``vsikit predict --json``
+* ``POST /api/vsi/predict`` - ``vsikit predict --json`` (also ``--lognormal`` and
+  ``--progeny``)
 * ``POST /api/materials/compare`` - ``vsikit materials compare --json``
 * ``POST /api/plant/solve`` - ``vsikit plant run --json``
 * ``POST /api/optimize/run`` (job) - ``vsikit optimize --pareto --json`` and ``vsikit sweep
@@ -57,7 +59,8 @@ ENDPOINTS = {("POST", "/api/calibrate/run"), ("POST", "/api/calibrate/save"),
 #: uploads, downloads of the same numbers) and the jobs and DEM pages' background runs
 #: (``vsikit dem build`` and ``run`` write a run folder; the analysis of the app's run is
 #: compared with ``vsikit dem analyze``).
-NO_TWIN = {"/api/calibrate/guess", "/api/calibrate/upload", "/api/plant/list",
+NO_TWIN = {"/api/calibrate/guess", "/api/calibrate/upload", "/api/calibrate/models",
+           "/api/plant/list",
            "/api/plant/open", "/api/plant/model", "/api/plant/edit", "/api/plant/view",
            "/api/plant/streams.{fmt}", "/api/plant/save", "/api/feeds", "/api/specs",
            "/api/spec", "/api/whatif/figures", "/api/optimize/apply", "/api/optimize/cases",
@@ -126,6 +129,10 @@ def test_calibrate_run_is_calibrate_json(client: TestClient) -> None:
     out = run_cli("calibrate", ws(client) / site["site_file"], "--db", db(client), "--json")
     same(app, out)
     assert app["site_file"] == site["site_file"]
+    # without a choice both fit the command's default models, which the page pre-selects
+    models = client.get("/api/calibrate/models").json()
+    assert (app["appearance"], app["selection"]) == (models["default_appearance"],
+                                                     models["default_selection"])
     # the fit uses the rock type's prior from the app's database (the app used to fit
     # without one, whatever the database held)
     assert app["prior"].startswith("prior from 1 diabase rocks of " + "sqlite:///" + db(client))
@@ -168,6 +175,43 @@ def test_calibrate_save_refused_then_forced_as_the_cli(client: TestClient) -> No
         same(a[k], b[k], k)
 
 
+def test_lognormal_vsi_calibration_and_its_save_are_the_clis(client: TestClient) -> None:
+    """--selection lognormal --appearance vsi: the same fit, and the same stored record
+    (its log-normal strength, progeny and surface breakage, parameter sources, flags)."""
+    site = upload_diabase(client, "Contract lognormal")
+    models = {"selection": "lognormal", "appearance": "vsi"}
+    app = finish(client, client.post("/api/calibrate/run", json={
+        "site_file": site["site_file"], **models}).json())["result"]
+    job_id = client.app.state.ctx.jobs.list("calibrate")[0].id  # type: ignore[attr-defined]
+    out = run_cli("calibrate", ws(client) / site["site_file"], "--db", db(client),
+                  "--selection", "lognormal", "--appearance", "vsi", "--save", "--force",
+                  "--name", "Lognormal on the command line", "--json")
+    same(app, {k: v for k, v in out.items() if k != "saved"})
+    assert (app["selection"], app["appearance"]) == ("lognormal", "vsi")
+    strength = app["params"]["strength"]
+    assert set(strength) == {"e50_kj_kg", "strength_sd", "strength_size_exp"}
+    assert {"e50_kj_kg", "strength_sd", "strength_size_exp"} <= set(app["determination"])
+    saved = client.post("/api/calibrate/save", json={"job_id": job_id, "force": True,
+                                                     "name": "Lognormal in the app"}).json()
+    assert saved["flags"] == out["saved"]["flags"]
+    from vsikit.materials import MaterialDatabase
+
+    with MaterialDatabase.open(db(client)) as mdb:
+        a, b = mdb.get(saved["id"]).as_dict(), mdb.get(out["saved"]["id"]).as_dict()
+    for k in ("strength", "progeny_model", "progeny_params", "surface", "param_sources",
+              "flags", "energy_source", "uncertainty", "fit_rms_pct"):
+        same(a[k], b[k], k)
+    same(a["strength"], strength, "strength")  # the fitted values, not Eq. 1's placeholders
+    # the saved rock predicts as the fit did (the app's what-if of a stored lognormal rock)
+    pred = client.post("/api/vsi/predict", json={"feed": FEED, "rotor_radius_m": 0.255,
+                                                 "tip_speed_m_s": 74,
+                                                 "material": str(saved["id"])})
+    assert pred.status_code == 200, pred.text
+    same(pred.json(), run_cli("predict", "--feed", ws(client) / FEED, "--rotor-radius-m",
+                              0.255, "--tip-speed-m-s", 74, "--db", db(client),
+                              "--material", saved["id"], "--json"))
+
+
 def test_coarser_product_refused_by_both_and_forced(client: TestClient) -> None:
     """The feed taken by upload order (cut_69 as the feed) makes the real feed the 79 m/s
     product: both front ends refuse it, naming the cut and the sieves."""
@@ -200,7 +244,14 @@ FEED = "examples/feeds/feed_0_16.csv"
     ({"material": "Granite, Källered (16 mm)", "friction": 0.4, "allow_energy_mismatch": True},
      ["--material", "Granite, Källered (16 mm)", "--friction", 0.4,
       "--allow-energy-mismatch"]),
-], ids=["explicit", "material-warned", "energy-mismatch"])
+    ({"e50_kj_kg": 3.0, "strength_sd": 0.5, "strength_size_exp": 0.8, "progeny": "t10"},
+     ["--lognormal", 3.0, 0.5, 0.8, "--progeny", "t10"]),
+    ({"e50_kj_kg": 2.0, "strength_sd": 0.9, "strength_size_exp": 0.4},
+     ["--lognormal", 2.0, 0.9, 0.4]),
+    ({"f_mat": 1.36, "e0_min": 15.45, "alpha": 0.85, "progeny": "t10"},
+     ["--f-mat", 1.36, "--e0-min", 15.45, "--alpha", 0.85, "--progeny", "t10"]),
+], ids=["explicit", "material-warned", "energy-mismatch", "lognormal-t10", "lognormal-cubic",
+        "eq1-t10"])
 def test_predict_is_predict_json(client: TestClient, body: dict[str, Any],
                                  args: list[Any]) -> None:
     r = client.post("/api/vsi/predict", json={"feed": FEED, "rotor_radius_m": 0.255,

@@ -244,9 +244,9 @@ def run(ctx: Ctx, req: CalibrateRequest) -> dict[str, Any]:
     from vsikit.jobs.energy import EnergyOptions
 
     # a bad model fails the request, not the job; left out: calibrate_site's default
-    models = {k: check(v) for k, v, check in (("appearance", req.appearance, check_appearance),
-                                              ("selection", req.selection, check_selection))
-              if v is not None}
+    checks = (("appearance", req.appearance, check_appearance),
+              ("selection", req.selection, check_selection))
+    models: dict[str, Any] = {k: check(v) for k, v, check in checks if v is not None}
     path = ctx.workspace.resolve(req.site_file)
     site = load_site(path)
     for name in ("friction", "bed_angle_deg"):
