@@ -3,7 +3,8 @@
 Each generated passage of docs/app.md sits between ``<!-- numbers:NAME -->`` and
 ``<!-- /numbers:NAME -->``; this script starts the app on a fresh workspace (the bundled
 examples, the bundled rock database), asks its JSON API what the pages ask (the Plants
-page's open, edit and solve; the What-if page's predict and figures; the Survey page's
+page's open, edit and solve; the What-if page's predict (a database rock and explicit
+log-normal values) and figures; the Survey page's
 reconcile) and writes each
 passage again. ``tests/test_docs_numbers.py`` fails when docs/app.md differs from what
 this gives now, so the docs never quote numbers the app no longer gives.
@@ -31,6 +32,8 @@ GROSS_SURVEY = "examples/surveys/vsi_sand_survey_gross_error.toml"
 #: The What-if page's defaults: rock, rotor radius (m), feed rate (t/h), screen (mm).
 ROCK_PREFIX = "Granite, Källered (16"
 RADIUS_M, RATE_TPH, SCREEN_MM = 0.255, 150.0, 4.0
+#: The What-if page's pre-filled log-normal strength: E50 of 10 mm (kJ/kg), spread, exponent.
+LOGNORMAL = {"e50_kj_kg": 2.5, "strength_sd": 0.6, "strength_size_exp": 0.5}
 BLOCK = re.compile(r"<!-- numbers:(?P<name>[a-z0-9_]+) -->(?P<body>.*?)<!-- /numbers:(?P=name) -->",
                    re.DOTALL)
 
@@ -71,11 +74,14 @@ class App:
         view = self.post("/api/plant/view", {"toml": text, "path": PLANT})
         return float(view["result"]["products"]["sand_0_4"]["tph"])
 
-    def predict(self, tip_speed_m_s: float) -> dict[str, Any]:
-        """The What-if page at its defaults and this tip speed."""
+    def predict(self, tip_speed_m_s: float, rock: dict[str, Any] | None = None
+                ) -> dict[str, Any]:
+        """The What-if page at its defaults and this tip speed (``rock``: explicit values
+        instead of the default database rock)."""
         return self.post("/api/vsi/predict", {
             "feed": FEED, "rotor_radius_m": RADIUS_M, "tip_speed_m_s": tip_speed_m_s,
-            "material": self.rock, "allow_energy_mismatch": False, "feed_rate_tph": RATE_TPH})
+            **(rock or {"material": self.rock}), "allow_energy_mismatch": False,
+            "feed_rate_tph": RATE_TPH})
 
     def figures(self, s: dict[str, Any]) -> dict[str, Any]:
         return self.post("/api/whatif/figures", {
@@ -124,6 +130,14 @@ def whatif_sand(app: App) -> str:
             f"{sc['fines_pct']:.2f} % fines")
 
 
+def whatif_lognormal(app: App) -> str:
+    """The page's pre-filled log-normal strength at 70 m/s with each progeny model."""
+    c, t = (app.predict(70.0, {**LOGNORMAL, "progeny": p}) for p in ("cubic", "t10"))
+    return (f"P80 {c['P80_mm']:.2f} mm and {c['filler_pct']:.2f} % fines (< 0.063 mm) "
+            f"with the cubic progeny, P80 {t['P80_mm']:.2f} mm and {t['filler_pct']:.2f} % "
+            f"fines with t10")
+
+
 def survey_gross(app: App) -> str:
     """The Survey page on the faulty-belt-scale survey: reconcile, then leave the flagged
     sample out and reconcile again."""
@@ -143,7 +157,8 @@ def survey_gross(app: App) -> str:
 #: Passage name -> what computes it.
 PASSAGES: dict[str, Callable[[App], str]] = {
     "plant_sand": plant_sand, "whatif_p80": whatif_p80, "whatif_speeds": whatif_speeds,
-    "whatif_sand": whatif_sand, "survey_gross": survey_gross,
+    "whatif_sand": whatif_sand, "whatif_lognormal": whatif_lognormal,
+    "survey_gross": survey_gross,
 }
 
 
