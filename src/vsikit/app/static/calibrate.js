@@ -99,7 +99,7 @@ async function upload() {
 
 function showResult(r) {
   const p = r.params;
-  const interval = d => d ? `${fmt(d.interval_90[0], 3)} – ${fmt(d.interval_90[1], 3)}` : "–";
+  const interval = d => d ? `${d.interval_90[0].toPrecision(3)} – ${d.interval_90[1].toPrecision(3)}` : "–";
   const source = q => q.det ? `${esc(q.det.source)}${q.det.shrinkage == null ? "" : ` (${fmt(q.det.shrinkage, 2)})`}` : esc(q.held);
   const beta = r.appearance === "cubic" ?
     `<tr><td class="text">beta</td><td colspan="4">${p.beta.map(b => fmt(b, 3)).join(", ")}</td></tr>` : "";
