@@ -202,12 +202,18 @@ def test_lognormal_vsi_calibration_and_its_save_are_the_clis(client: TestClient)
               "flags", "energy_source", "uncertainty", "fit_rms_pct"):
         same(a[k], b[k], k)
     same(a["strength"], strength, "strength")  # the fitted values, not Eq. 1's placeholders
-    # the saved rock predicts as the fit did (the app's what-if of a stored lognormal rock)
-    pred = client.post("/api/vsi/predict", json={"feed": FEED, "rotor_radius_m": 0.255,
+    # the saved rock predicts as the fit did: the app's what-if of it on the site's feed is
+    # the fit's held-out 74 m/s curve, and the command's prediction
+    feed = str(Path(site["site_file"]).parent / site["feed_file"])
+    pred = client.post("/api/vsi/predict", json={"feed": feed, "rotor_radius_m": 0.255,
                                                  "tip_speed_m_s": 74,
                                                  "material": str(saved["id"])})
     assert pred.status_code == 200, pred.text
-    same(pred.json(), run_cli("predict", "--feed", ws(client) / FEED, "--rotor-radius-m",
+    (cut,) = [c for c in app["curves"] if c["tip_speed_m_s"] == 74]
+    assert pred.json()["sieves_mm"] == cut["sieves_mm"]
+    assert max(abs(a - b) for a, b in zip(pred.json()["passing_pct"], cut["predicted_pct"],
+                                          strict=True)) < 1e-9
+    same(pred.json(), run_cli("predict", "--feed", ws(client) / feed, "--rotor-radius-m",
                               0.255, "--tip-speed-m-s", 74, "--db", db(client),
                               "--material", saved["id"], "--json"))
 
