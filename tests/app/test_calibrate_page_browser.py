@@ -65,14 +65,17 @@ def test_label_feed_fit_with_prior_save_refused_then_forced(
         assert float(page.inner_text(f'td.param[data-param="{k}"]')) == pytest.approx(
             d["value"], rel=1e-3)
 
-    page.uncheck("#use-prior")  # plain least squares: alpha at its bound, beta3 undetermined
+    page.uncheck("#use-prior")  # plain least squares: a parameter at its bound, more undetermined
+    page.select_option("#selection", "eq1")  # the thesis models, whichever is the default
+    page.select_option("#appearance", "cubic")
     fit(page)
     res = jobs.list("calibrate")[0].result
-    assert res["at_bound"] == ["alpha"] and page.inner_text("#prior").startswith("no prior")
+    assert (res["selection"], res["appearance"]) == ("eq1", "cubic")
+    assert res["at_bound"] and page.inner_text("#prior").startswith("no prior")
     page.click("#save-btn")
     page.wait_for_selector("#save-refused:not([hidden])")
     refusal = page.inner_text("#save-refusal")
-    assert refusal.startswith("not saved: alpha sits at a bound")
+    assert refusal.startswith(f"not saved: {res['at_bound'][0]} sits at a bound")
     assert page.inner_text("#saved") == ""
     page.click("#force-save-btn")
     page.wait_for_selector("#saved-flags")

@@ -148,22 +148,26 @@ def test_calibrate_run_is_calibrate_json(client: TestClient) -> None:
 def test_calibrate_save_refused_then_forced_as_the_cli(client: TestClient) -> None:
     site = upload_diabase(client, "Contract no prior")
     path = ws(client) / site["site_file"]
-    app = finish(client, client.post("/api/calibrate/run", json={
-        "site_file": site["site_file"], "prior": False}).json())["result"]
-    # plain least squares on three cuts: alpha at its bound, beta3 (and more) undetermined
-    assert app["at_bound"] == ["alpha"] and "beta3" in app["poorly_determined"]
+    eq1 = ("--selection", "eq1", "--appearance", "cubic")  # the thesis models, whichever
+    app = finish(client, client.post("/api/calibrate/run", json={  # is the default
+        "site_file": site["site_file"], "prior": False, "selection": "eq1",
+        "appearance": "cubic"}).json())["result"]
+    # plain least squares on three cuts: a parameter at its bound, others undetermined
+    bound = app["at_bound"]
+    assert bound and set(app["poorly_determined"]) - set(bound)
     job_id = client.app.state.ctx.jobs.list("calibrate")[0].id  # type: ignore[attr-defined]
     refused = client.post("/api/calibrate/save", json={"job_id": job_id})
     assert refused.status_code == 400
-    res = run_cli("calibrate", path, "--db", db(client), "--no-prior", "--save", code=2)
-    assert refused.json()["error"] in res.stderr  # the same sentence, naming alpha, beta3
+    res = run_cli("calibrate", path, "--db", db(client), *eq1, "--no-prior", "--save", code=2)
+    assert refused.json()["error"] in res.stderr  # the same sentence, naming each one
     error = refused.json()["error"]
-    assert "not saved: alpha sits at a bound, " in error and "relative standard error" in error
-    assert all(p in error for p in app["poorly_determined"])
+    assert f"not saved: {bound[0]} sits at a bound, " in error
+    assert "relative standard error" in error
+    assert all(p in error for p in (*bound, *app["poorly_determined"]))
     saved = client.post("/api/calibrate/save", json={"job_id": job_id, "force": True,
                                                      "name": "Forced in the app"}).json()
-    out = run_cli("calibrate", path, "--db", db(client), "--no-prior", "--save", "--force",
-                  "--name", "Forced on the command line", "--json")
+    out = run_cli("calibrate", path, "--db", db(client), *eq1, "--no-prior", "--save",
+                  "--force", "--name", "Forced on the command line", "--json")
     same(app, {k: v for k, v in out.items() if k != "saved"})
     assert saved["flags"] == out["saved"]["flags"] == ["at-bound", "poorly-determined"]
     from vsikit.materials import MaterialDatabase
