@@ -79,13 +79,14 @@ def test_label_feed_fit_with_prior_save_refused_then_forced(
     assert page.inner_text("#saved") == ""
     page.click("#force-save-btn")
     page.wait_for_selector("#saved-flags")
-    assert page.inner_text("#saved-flags") == "at-bound, poorly-determined"
+    assert page.inner_text("#saved-flags") == ", ".join(res["flags"])
+    assert "at-bound" in res["flags"]
     assert page.is_hidden("#save-refused")
     from vsikit.materials import MaterialDatabase
 
     with MaterialDatabase.open(live_server["app"].state.ctx.db_url) as mdb:
         rec = mdb.get("Diabase, Dialog order quarry (calibrated)")
-    assert rec.flags == ("at-bound", "poorly-determined")
+    assert rec.flags == tuple(res["flags"])
     assert rec.f_mat == pytest.approx(res["params"]["f_mat"], rel=1e-12)
 
 

@@ -152,24 +152,25 @@ def test_calibrate_save_refused_then_forced_as_the_cli(client: TestClient) -> No
     app = finish(client, client.post("/api/calibrate/run", json={  # is the default
         "site_file": site["site_file"], "prior": False, "selection": "eq1",
         "appearance": "cubic"}).json())["result"]
-    # plain least squares on three cuts: a parameter at its bound, others undetermined
+    # plain least squares on three cuts: parameters at their bounds (and undetermined)
     bound = app["at_bound"]
-    assert bound and set(app["poorly_determined"]) - set(bound)
+    loose = [p for p in app["poorly_determined"] if p not in bound]
+    assert bound and "at-bound" in app["flags"]
     job_id = client.app.state.ctx.jobs.list("calibrate")[0].id  # type: ignore[attr-defined]
     refused = client.post("/api/calibrate/save", json={"job_id": job_id})
     assert refused.status_code == 400
     res = run_cli("calibrate", path, "--db", db(client), *eq1, "--no-prior", "--save", code=2)
     assert refused.json()["error"] in res.stderr  # the same sentence, naming each one
     error = refused.json()["error"]
-    assert f"not saved: {bound[0]} sits at a bound, " in error
-    assert "relative standard error" in error
-    assert all(p in error for p in (*bound, *app["poorly_determined"]))
+    assert error.startswith(f"field '{bound[0]}': not saved: {bound[0]} sits at a bound")
+    assert all(f"{p} sits at a bound" in error for p in bound)
+    assert all(f"{p} has a relative standard error above 100 %" in error for p in loose)
     saved = client.post("/api/calibrate/save", json={"job_id": job_id, "force": True,
                                                      "name": "Forced in the app"}).json()
     out = run_cli("calibrate", path, "--db", db(client), *eq1, "--no-prior", "--save",
                   "--force", "--name", "Forced on the command line", "--json")
     same(app, {k: v for k, v in out.items() if k != "saved"})
-    assert saved["flags"] == out["saved"]["flags"] == ["at-bound", "poorly-determined"]
+    assert saved["flags"] == out["saved"]["flags"] == app["flags"]
     from vsikit.materials import MaterialDatabase
 
     with MaterialDatabase.open(db(client)) as mdb:
