@@ -189,9 +189,9 @@ def test_upload_site_and_calibrate(page: Any, live_server: dict[str, Any],
     assert "held-out" in rows and "train" in rows
     assert "fines err %-pt" in rows  # the fines error beside P20/P50/P80
     job = live_server["app"].state.ctx.jobs.list("calibrate")[0]
-    f_mat = job.result["params"]["f_mat"]
-    assert float(page.inner_text('td.param[data-param="f_mat"]')) == pytest.approx(
-        f_mat, rel=1e-3)
+    for k in job.result["determination"]:  # the fitted models' parameters, as the job's
+        assert float(page.inner_text(f'td.param[data-param="{k}"]')) == pytest.approx(
+            job.result["params"][k], rel=1e-3), k
     held = [r for r in job.result["validation"] if r["role"] == "held-out"]
     assert held and all(abs(r["P50_error_pct"]) < 15 for r in held)
     page.click("#save-btn")

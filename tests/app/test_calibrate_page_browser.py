@@ -60,7 +60,8 @@ def test_label_feed_fit_with_prior_save_refused_then_forced(
     assert page.inner_text("#prior") == res["prior"]
     for k, d in res["determination"].items():
         assert page.inner_text(f'td.source[data-param="{k}"]').startswith(d["source"])
-    assert {d["source"] for d in res["determination"].values()} >= {"cuts", "prior"}
+    sources = {d["source"] for d in res["determination"].values()}
+    assert "cuts" in sources and sources <= {"cuts", "cuts and prior", "prior"}, sources
     for k, d in res["determination"].items():  # the fitted models' values, shown to 4 digits
         assert float(page.inner_text(f'td.param[data-param="{k}"]')) == pytest.approx(
             d["value"], rel=1e-3)

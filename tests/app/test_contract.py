@@ -136,7 +136,8 @@ def test_calibrate_run_is_calibrate_json(client: TestClient) -> None:
     # the fit uses the rock type's prior from the app's database (the app used to fit
     # without one, whatever the database held)
     assert app["prior"].startswith("prior from 1 diabase rocks of " + "sqlite:///" + db(client))
-    assert {d["source"] for d in app["determination"].values()} >= {"cuts", "prior"}
+    sources = {d["source"] for d in app["determination"].values()}
+    assert "cuts" in sources and sources <= {"cuts", "cuts and prior", "prior"}, sources
     # the fines error (%-points) beside P20/P50/P80 on every validation row
     for row in app["validation"]:
         assert {"P20_error_pct", "P50_error_pct", "P80_error_pct"} <= set(row)
