@@ -12,14 +12,14 @@ parameters gives about 6, and the prediction bands came out lopsided (a 90 % P50
 :func:`band_covariance` corrects it by adaptive importance sampling (population Monte
 Carlo), with the Laplace Gaussian as the first proposal: each draw is weighted by the true
 posterior density (the objective at the draw, prior rows included) over the proposal's,
-and the weighted second moment about the MAP point is the next estimate. A round whose
-weights are too uneven (effective sample size below :data:`MIN_EFFECTIVE_DRAWS`) moves
-the proposal toward that estimate and shrinks it; a round that passes is confirmed by one
-more from its estimate widened by :data:`PROPOSAL_WIDENING` (heavier tails than the
-target, as a proposal needs). Draws outside the bounds get no weight (the posterior is
-truncated there). If no round passes in :data:`MAX_ROUNDS`, the Laplace covariance is
-kept and a note says so. The MAP point stays the centre: a band is around the fit's own
-prediction.
+and each round's weighted second moment about the MAP point estimates the posterior
+covariance. The rounds' estimates are pooled, each weighted by its effective sample size,
+and the next round draws from the pooled estimate widened by :data:`PROPOSAL_WIDENING`
+(heavier tails than the target, as a proposal needs), until the pooled effective sample
+size reaches :data:`MIN_EFFECTIVE_DRAWS` (after at least two rounds) or
+:data:`MAX_ROUNDS` have run. Draws outside the bounds get no weight (the posterior is
+truncated there). If the pool stays below that, the Laplace covariance is kept and a note
+says so. The MAP point stays the centre: a band is around the fit's own prediction.
 
 >>> import numpy as np
 >>> class Quadratic:  # a posterior that is Gaussian: the correction returns its covariance
@@ -43,8 +43,8 @@ N_BAND_DRAWS = 300
 #: The second round's proposal is the first round's covariance times this factor (heavier
 #: tails than the target, as an importance proposal needs).
 PROPOSAL_WIDENING = 1.5
-#: A round passes with at least this effective sample size.
-MIN_EFFECTIVE_DRAWS = 30.0
+#: The pooled effective sample size the correction needs.
+MIN_EFFECTIVE_DRAWS = 60.0
 #: Rounds at most (each costs :data:`N_BAND_DRAWS` model evaluations, batched).
 MAX_ROUNDS = 6
 
@@ -85,23 +85,17 @@ def band_covariance(post: Any, z: NDArray[np.float64], cov_z: NDArray[np.float64
     if not (np.all(np.isfinite(cov)) and np.isfinite(s2) and s2 > 0):
         return cov, 0.0, []
     rng = np.random.default_rng(seed)
-    proposal, accepted, confirming = cov, None, False
-    ess = 0.0
-    for _ in range(MAX_ROUNDS):
+    proposal = cov
+    pooled, total = np.zeros_like(cov), 0.0
+    for k in range(MAX_ROUNDS):
         estimate, ess = _round(post, z, proposal, s2, bounds, rng)
-        if ess >= MIN_EFFECTIVE_DRAWS:
-            accepted = estimate
-            if confirming:
-                break
-            proposal, confirming = PROPOSAL_WIDENING * estimate, True
-        else:
-            if confirming and accepted is not None:
-                break  # the widened proposal lost too many draws: keep the passed estimate
-            share = ess / (ess + MIN_EFFECTIVE_DRAWS)  # trust the estimate as far as it goes
-            proposal = share * estimate + (1.0 - share) * 0.5 * proposal
-    if accepted is None:
-        return cov, ess, [
+        if ess > 1.0:  # a round carried by a single draw says nothing about the spread
+            pooled, total = pooled + ess * estimate, total + ess
+        if total >= MIN_EFFECTIVE_DRAWS and k >= 1:
+            break
+        proposal = PROPOSAL_WIDENING * pooled / total if total > 0 else 0.5 * proposal
+    if total < MIN_EFFECTIVE_DRAWS:
+        return cov, total, [
             f"prediction bands: the Laplace covariance is kept (importance sampling could "
-            f"not correct it: {ess:.0f} effective of {N_BAND_DRAWS} draws in the last "
-            f"round)"]
-    return accepted, ess, []
+            f"not correct it: {total:.0f} effective of {MAX_ROUNDS * N_BAND_DRAWS} draws)"]
+    return pooled / total, total, []
