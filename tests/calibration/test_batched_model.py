@@ -47,7 +47,7 @@ def test_batched_residuals_are_the_one_by_one_residuals(appearance: str, impacts
 
 def test_models_that_do_not_batch_go_vector_by_vector() -> None:
     cuts = _cuts()
-    prob = Calibrator(appearance="vsi").problem(cuts)
+    prob = Calibrator(appearance="t10e").problem(cuts)  # energy-dependent stream progeny
     zs = _random_z(prob, 3)
     many = prob.residuals_many(zs)
     assert prob._batched is False

@@ -48,6 +48,7 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from vsikit.breakage.normal_cdf import normal_cdf
 from vsikit.errors import InputError
 
 #: Reference size of the reparametrisation (mm in the default convention).
@@ -113,13 +114,11 @@ def lognormal_selection(x_m: ArrayLike, energy_j_kg: ArrayLike, e50_kj_kg: float
     >>> s.round(4).tolist()
     [[0.0828, 0.5, 0.9172]]
     """
-    from scipy.special import ndtr
-
     e = np.asarray(energy_j_kg, dtype=float)
     e50 = median_strength_j_kg(x_m, e50_kj_kg, size_exp)
     with np.errstate(divide="ignore"):
         z = np.log(np.maximum(e, 0.0) / e50) / strength_sd
-    return np.asarray(ndtr(z), dtype=float)
+    return normal_cdf(z)
 
 
 def normalised_energy_factor(x_m: ArrayLike, size_exp: float) -> NDArray[np.float64]:

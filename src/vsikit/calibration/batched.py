@@ -4,21 +4,24 @@ A search asks for the residuals of many vectors ``z`` together: a forward-differ
 Jacobian (the point and one step per parameter), the start candidates, the doubling
 check's refits. :class:`BatchedModel` gives the simulated % passing of ``k`` vectors in
 one array expression per group of cuts (same rotor, cascade and chamber mode): the
-cuts' impact energies are the same for every vector, Eq. 1 is evaluated for all
-vectors at once and each vector keeps its own breakage matrix
-(:func:`vsikit.vsi.rock_batch.stream_products`); the cubic's matrices are built
-stacked (:func:`vsikit.breakage.matrix.stacked_breakage_matrices`), any other
-appearance once per distinct value. The numbers are the vector-by-vector ones to
-rounding (``tests/calibration/test_batched_model.py``).
+cuts' impact energies are the same for every vector and the selection (Eq. 1 or the
+log-normal strength) is evaluated for all vectors at once. On the stream-wide progeny
+path each vector keeps its own breakage matrix
+(:func:`vsikit.vsi.rock_batch.stream_products`; the cubic's matrices are built stacked,
+:func:`vsikit.breakage.matrix.stacked_breakage_matrices`, any other appearance once per
+distinct value). The VSI model (appearance ``"vsi"``: the rock's own t-family per impact
+energy quantile and class, and surface breakage) batches through
+:func:`vsikit.vsi.progeny_batch.vsi_products`. The numbers are the vector-by-vector ones
+to rounding (``tests/calibration/test_batched_model.py``,
+``tests/calibration/test_batched_vsi.py``).
 
-Only the stream-wide progeny path batches this way: a rock with its own t-family per
-impact or surface breakage, an energy-dependent appearance, a cascade or an anvil
-chamber have :meth:`BatchedModel.build` return ``None``, and the problem evaluates such
-vectors one by one. So does any model whose start vector the batched expression does
-not reproduce (to :data:`SELF_CHECK_PCT`): a selection model other than Eq. 1 falls back
-to the machines' own path instead of being computed wrongly. Nothing here names a
-fitted parameter beyond what the model reads: the Eq. 1 values the rock takes and the
-appearance's own values, whichever of them the parameter space varies.
+An energy-dependent stream appearance (``"t10e"``), a cascade or an anvil chamber have
+:meth:`BatchedModel.build` return ``None``, and the problem evaluates such vectors one by
+one. So does any model whose start vector the batched expression does not reproduce (to
+:data:`SELF_CHECK_PCT`): a model the batched expressions do not know falls back to the
+machines' own path instead of being computed wrongly. Nothing here names a fitted
+parameter beyond what the model reads: the rock's values and the appearance's own
+values, whichever of them the parameter space varies.
 
 Examples
 --------
@@ -49,6 +52,7 @@ from vsikit.breakage.selection import selection
 from vsikit.calibration.parameters import CUBIC_NAMES, SELECTION_NAMES
 from vsikit.psd.grid import SizeGrid
 from vsikit.vsi.crusher import VSICrusher
+from vsikit.vsi.progeny_batch import VARIANT_NAMES, vsi_path, vsi_products
 from vsikit.vsi.rock_batch import stream_path, stream_products
 
 #: Vectors per array expression (bounds the temporaries: 64 x cuts x classes x energies).
@@ -90,7 +94,8 @@ class BatchedModel:
             if not chamber.is_full_rotor_rock:
                 return None
             template = prob.crusher(values, r)
-            if not stream_path(template) or template.appearance is None:
+            if not (vsi_path(template) or (stream_path(template)
+                                            and template.appearance is not None)):
                 return None
             groups.append(_Group(template, tuple(idx), feeds, speeds))
         model = cls(prob, groups)
@@ -130,12 +135,24 @@ class BatchedModel:
         for c0 in range(0, zs.shape[0], CHUNK):
             chunk = zs[c0:c0 + CHUNK]
             values = self.prob.space.values_many(chunk)
-            bs = self._matrices(values, chunk.shape[0])
-            rock = {n: values[n] for n in SELECTION_NAMES}
             for g in self.groups:
-                frac = stream_products(g.template, self.grid, g.feeds, g.speeds, rock, bs)
+                frac = self.products(g.template, g.feeds, g.speeds, values)
                 out[c0:c0 + chunk.shape[0], list(g.rows)] = 100.0 * self.grid.passing(frac)
         return out
+
+    def products(self, template: VSICrusher, feeds: NDArray[np.float64],
+                 speeds: NDArray[np.float64], values: Mapping[str, NDArray[np.float64]]
+                 ) -> NDArray[np.float64]:
+        """Product fractions ``(k, m, n)`` of the variants of ``template`` whose values
+        (``(k,)`` arrays per name) are ``values``: the VSI model's per-impact path
+        (:func:`~vsikit.vsi.progeny_batch.vsi_products`) or the stream-wide one."""
+        if vsi_path(template):
+            return vsi_products(template, self.grid, feeds, speeds,
+                                {n: values[n] for n in VARIANT_NAMES if n in values})
+        k = len(next(iter(values.values())))
+        return stream_products(template, self.grid, feeds, speeds,
+                               {n: values[n] for n in SELECTION_NAMES},
+                               self._matrices(values, k))
 
 
 def selections_of_draws(prob: Any, zs: NDArray[np.float64], cut: Any) -> NDArray[np.float64]:
@@ -174,6 +191,5 @@ def draw_products(prob: Any, drawn: Mapping[str, NDArray[np.float64]], rotor_rad
     if prob.space.beta_sum_one:
         values["beta4"] = 1.0 - values["beta1"] - values["beta2"] - values["beta3"]
     template = prob.crusher(prob.space.values(prob.space.start_z()), rotor_radius_m)
-    return stream_products(template, model.grid, feed_fractions, speeds,
-                           {n: values[n] for n in SELECTION_NAMES},
-                           model._matrices(values, k))
+    return model.products(template, np.asarray(feed_fractions, dtype=float),
+                          np.asarray(speeds, dtype=float), values)
