@@ -30,7 +30,7 @@ MAP_SCALE = 2.0
 #: ``u`` beyond which ``erfc(u)`` (< 2.2e-17) is taken as 0.
 U_MAX = 6.0
 #: Degree of the Chebyshev series of ``erfcx`` in ``t``.
-DEGREE = 20
+DEGREE = 17
 _T_MAX = (U_MAX - MAP_SCALE) / (U_MAX + MAP_SCALE)
 
 

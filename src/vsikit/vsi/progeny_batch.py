@@ -32,7 +32,8 @@ Examples
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -47,10 +48,12 @@ from vsikit.vsi.crusher import VSICrusher
 from vsikit.vsi.energy import surface_energy_ratio
 from vsikit.vsi.t_family_transfer import T10_NODES, scaled_energies
 
-#: The rock values a variant may change (the rest are the template's).
-VARIANT_NAMES = ("f_mat", "e0_min", "alpha", "e50_kj_kg", "strength_sd", "strength_size_exp",
-                 "t10_max", "t10_rate_t_kwh", "fine_slope", "surface_rate_kg_kj",
-                 "surface_size_ratio", "surface_slope")
+#: The rock values a variant may change (the rest are the template's): Eq. 1's, the
+#: log-normal strength's, the t-family's and the surface breakage's.
+EQ1_NAMES = ("f_mat", "e0_min", "alpha")
+STRENGTH_NAMES = ("e50_kj_kg", "strength_sd", "strength_size_exp")
+VARIANT_NAMES = (*EQ1_NAMES, *STRENGTH_NAMES, "t10_max", "t10_rate_t_kwh", "fine_slope",
+                 "surface_rate_kg_kj", "surface_size_ratio", "surface_slope")
 
 
 def vsi_path(vsi: VSICrusher) -> bool:
@@ -59,37 +62,47 @@ def vsi_path(vsi: VSICrusher) -> bool:
     return vsi.appearance is None and vsi.rock.t10_progeny is not None
 
 
+def finer_pairs(n: int) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
+    """Parent ``j`` and class ``i`` of every pair with ``i`` finer than ``j``, ordered by
+    parent (each parent's classes one run): ``n (n - 1) / 2`` pairs.
+
+    >>> [a.tolist() for a in finer_pairs(3)]
+    [[0, 0, 1], [1, 2, 2]]
+    """
+    j, i = np.nonzero(np.arange(n)[None, :] > np.arange(n)[:, None])
+    return j, i
+
+
 def t_family_powers(grid: SizeGrid, t10_max: NDArray[np.float64],
                     fine_slope: NDArray[np.float64]) -> NDArray[np.float64]:
-    """``P[v, j, b, i] = exp(-b D g_ji)`` ``(k, n, T10_NODES, n)`` of ``k`` progeny models:
-    ``1 - P`` at ``b = T10_NODES - 1 - a`` is the cumulative t-family of parent ``j`` at
-    class ``i`` on node ``a`` of :func:`~vsikit.vsi.t_family_transfer.t_family_table`
-    (``D`` its node spacing, ``g`` its exponent), to rounding; 0 where ``i`` is not finer
-    than ``j`` (everything passes there). Built by repeated squaring: one exponential per
-    ``(j, i)``, not per node.
+    """``P[v, b, p] = exp(-b D g_p)`` ``(k, T10_NODES, n (n - 1) / 2)`` of ``k`` progeny
+    models on the :func:`finer_pairs` ``p = (j, i)``: ``1 - P`` at
+    ``b = T10_NODES - 1 - a`` is the cumulative t-family of parent ``j`` at class ``i`` on
+    node ``a`` of :func:`~vsikit.vsi.t_family_transfer.t_family_table` (``D`` its node
+    spacing, ``g`` its exponent), to rounding. Built by repeated squaring: one exponential
+    per pair, not per node.
 
     >>> from vsikit.breakage.progeny import T10Progeny
     >>> from vsikit.vsi.t_family_transfer import t_family_table
     >>> g = SizeGrid.default()
     >>> pw = t_family_powers(g, np.array([0.4]), np.array([0.8]))[0]
-    >>> own = t_family_table(g, T10Progeny(0.4, 1.0, 0.8))[1].transpose(1, 0, 2)
-    >>> finer = np.arange(16)[None, None, :] > np.arange(16)[:, None, None]
-    >>> bool(np.max(np.abs(np.where(finer, 1.0 - pw[:, ::-1], 1.0) - own)) < 1e-14)
+    >>> j, i = finer_pairs(16)
+    >>> own = t_family_table(g, T10Progeny(0.4, 1.0, 0.8))[1][::-1][:, j, i]
+    >>> bool(np.max(np.abs(1.0 - pw - own)) < 1e-14)
     True
     """
-    n = grid.n_classes
+    j, i = finer_pairs(grid.n_classes)
     up = grid.upper_mm
-    finer = np.arange(n)[None, :] > np.arange(n)[:, None]  # [j, i]: i finer than j
-    base = np.where(finer, up[:, None] / np.where(finer, up[None, :], 1.0) - 1.0, 9.0) / 9.0
-    g = base[None] ** (-np.asarray(fine_slope, dtype=float)[:, None, None])
+    base = (up[j] / up[i] - 1.0) / 9.0
+    g = base[None, :] ** (-np.asarray(fine_slope, dtype=float)[:, None])
     spacing = -np.log1p(-np.asarray(t10_max, dtype=float)) / (T10_NODES - 1)
-    z = np.where(finer[None], np.exp(-spacing[:, None, None] * g), 0.0)
-    out = np.empty((z.shape[0], n, T10_NODES, n))
-    out[:, :, 0] = finer
+    z = np.exp(-spacing[:, None] * g)
+    out = np.empty((z.shape[0], T10_NODES, j.size))
+    out[:, 0] = 1.0
     power, filled = z, 1
-    while filled < T10_NODES:  # out[.., filled:2 filled] = out[.., :filled] z^filled
+    while filled < T10_NODES:  # out[:, filled:2 filled] = out[:, :filled] z^filled
         count = min(filled, T10_NODES - filled)
-        np.multiply(out[:, :, :count], power[:, :, None], out=out[:, :, filled:filled + count])
+        np.multiply(out[:, :count], power[:, None], out=out[:, filled:filled + count])
         filled += count
         power = power * power
     return out
@@ -102,53 +115,86 @@ def _column(values: Mapping[str, ArrayLike], rock: object, name: str, k: int
     return np.broadcast_to(np.asarray(v, dtype=float), (k,))
 
 
+def _distinct(col: Mapping[str, NDArray[np.float64]], names: tuple[str, ...],
+              fn: Callable[[Mapping[str, NDArray[np.float64]]], Any]) -> Any:
+    """``fn`` of the variants, evaluated once per distinct combination of the values of
+    ``names`` (all ``fn`` reads) and spread back to every variant (axis 0 of each array
+    it returns): a Jacobian's steps in one parameter share the rest's expressions."""
+    rows: dict[tuple[float, ...], int] = {}
+    inv = np.array([rows.setdefault(r, len(rows))
+                    for r in zip(*(col[n].tolist() for n in names), strict=True)])
+    if len(rows) == inv.size:
+        return fn(col)  # every variant its own
+    first = np.zeros(len(rows), dtype=np.intp)
+    first[inv[::-1]] = np.arange(inv.size)[::-1]  # each distinct row's first variant
+    out = fn({n: v[first] for n, v in col.items()})
+    return tuple(a[inv] for a in out) if isinstance(out, tuple) else out[inv]
+
+
 def _quantile_selection(template: VSICrusher, x_m: NDArray[np.float64],
                         e: NDArray[np.float64], col: Mapping[str, NDArray[np.float64]]
                         ) -> NDArray[np.float64]:
     """Each variant's one-impact selection per class and quantile ``(k, m, n, q)``."""
     rock = template.rock
-    c = {n: v[:, None, None, None] for n, v in col.items()}
-    if rock.selection == "lognormal":
-        x_mm = x_m[None, None, :, None] * 1e3
-        e50 = 1e3 * c["e50_kj_kg"] * (x_mm / X_REF_MM) ** (-c["strength_size_exp"])
+    if rock.selection == "lognormal":  # Phi(ln(E / E50(x)) / sigma), ln E shared
+        e_row = e[:, :1] if e.strides[1] == 0 else e
         with np.errstate(divide="ignore"):
-            z = np.log(np.maximum(e[None], 0.0) / e50) / c["strength_sd"]
+            ln_e = np.log(np.maximum(e_row, 0.0))
+        ln_e50 = np.log(1e3 * col["e50_kj_kg"])[:, None] - col["strength_size_exp"][:, None] \
+            * np.log(x_m * 1e3 / X_REF_MM)[None, :]
+        z = ln_e[None] - ln_e50[:, None, :, None]
+        z /= col["strength_sd"][:, None, None, None]
         return normal_cdf(z)
+    c = {n: col[n][:, None, None, None] for n in ("f_mat", "e0_min", "alpha")}
     conv = rock.energy_convention
     return np.asarray(selection(x_m[None, None, :, None], e[None], c["f_mat"], c["e0_min"],
                                 c["alpha"], size_unit_m=conv.size_unit_m,
                                 energy_unit_j_kg=conv.energy_unit_j_kg))
 
 
-def _body_breakage(grid: SizeGrid, e_prog: NDArray[np.float64], ws_p: NDArray[np.float64],
-                   col: Mapping[str, NDArray[np.float64]]) -> NDArray[np.float64]:
-    """``(k, m, n)``: the class fractions the body breakage sends to each class, given each
-    quantile's broken mass ``ws_p`` ``(k, m, n, q)`` (share times the class's fraction) and
-    the energies ``e_prog`` its ``t10`` follows (broadcasting against it).
-
-    Each quantile's mass is spread onto the two nodes of ``ln(1 - t10)`` around its own
-    (linear weights ``W``); the cumulative progeny passing class ``i``'s upper size is
-    ``sum_j sum_a W_ja B_ja(i)`` with ``B = 1 - P`` (:func:`t_family_powers`), differenced
-    down the sieves."""
-    k, m, n, _ = ws_p.shape
+def _t10_positions(e_prog: NDArray[np.float64], col: Mapping[str, NDArray[np.float64]]
+                   ) -> tuple[NDArray[np.intp], NDArray[np.float64]]:
+    """Each quantile's node ``a`` of its variant's ``ln(1 - t10)`` table below its own
+    value and its linear weight on node ``a + 1``, as
+    :func:`~vsikit.vsi.t_family_transfer.t_family_transfer` places them."""
     t10max = col["t10_max"][:, None, None, None]
     rate = col["t10_rate_t_kwh"][:, None, None, None]
     t10 = np.clip(t10max * -np.expm1(-rate * (np.maximum(e_prog, 0.0) / J_KG_PER_KWH_T)),
                   1e-9, 1 - 1e-9)
     n0 = np.log1p(-t10max)
     top = T10_NODES - 1
-    pos = np.broadcast_to(np.clip((np.log1p(-t10) - n0) / (-n0 / top), 0.0, top), ws_p.shape)
+    pos = np.clip((np.log1p(-t10) - n0) / (-n0 / top), 0.0, top)
     node = np.minimum(pos.astype(np.intp), top - 1)
-    frac = pos - node
-    # bins in [variant, tip speed, parent j, power b = top - node] order
-    base = ((np.arange(k)[:, None, None, None] * m + np.arange(m)[None, :, None, None]) * n
-            + np.arange(n)[None, None, :, None]) * T10_NODES + (top - node)
+    return node, pos - node
+
+
+def _body_breakage(grid: SizeGrid, node: NDArray[np.intp], frac: NDArray[np.float64],
+                   ws_p: NDArray[np.float64], col: Mapping[str, NDArray[np.float64]]
+                   ) -> NDArray[np.float64]:
+    """``(k, m, n)``: the class fractions the body breakage sends to each class, given each
+    quantile's broken mass ``ws_p`` ``(k, m, n, q)`` (share times the class's fraction) and
+    its place in the t-family table (:func:`_t10_positions`, broadcasting against it).
+
+    Each quantile's mass is spread onto the two nodes of ``ln(1 - t10)`` around its own
+    (linear weights ``W``); the cumulative progeny passing class ``i``'s upper size is
+    ``sum_j sum_a W_ja B_ja(i)`` with ``B = 1 - P`` (:func:`t_family_powers`), differenced
+    down the sieves."""
+    k, m, n, _ = ws_p.shape
+    top = T10_NODES - 1
+    # bins in [parent j, variant, tip speed, power b = top - node] order
+    base = ((np.arange(n)[None, None, :, None] * k + np.arange(k)[:, None, None, None]) * m
+            + np.arange(m)[None, :, None, None]) * T10_NODES + (top - node)
     size = k * m * n * T10_NODES
     w = (np.bincount(base.ravel(), (ws_p * (1.0 - frac)).ravel(), size)
          + np.bincount((base - 1).ravel(), (ws_p * frac).ravel(), size)
-         ).reshape(k, m, n * T10_NODES)
+         ).reshape(n, k, m, T10_NODES)
     powers = t_family_powers(grid, col["t10_max"], col["fine_slope"])
-    kept = np.matmul(w, powers.reshape(k, n * T10_NODES, n))  # what stays coarser than i
+    kept = np.zeros((k, m, n))  # what stays coarser than each class's upper size
+    first = 0
+    for j in range(n - 1):  # parent j's finer classes are pairs first .. first + n - j - 2
+        stop = first + n - j - 1
+        kept[:, :, j + 1:] += np.matmul(w[j], powers[:, :, first:stop])
+        first = stop
     cum = ws_p.sum(axis=(2, 3))[:, :, None] - kept
     out = cum.copy()
     out[..., :-1] -= cum[..., 1:]  # the pan keeps what passes its upper bound
@@ -175,25 +221,34 @@ def vsi_products(template: VSICrusher, grid: SizeGrid, feeds: ArrayLike,
     energies, weights = template.energy_source.class_energies(grid, v, template.rotor_radius_m)
     x = grid.representative_m
     surface = template.surface_breakage
-    ratio = surface_energy_ratio(grid, v)[None, :, :, None] if surface else None
+    ratio = surface_energy_ratio(grid, v)[:, :, None] if surface else None
     lognormal = rock.selection == "lognormal"
-    factor = (x[None, :] * 1e3 / X_REF_MM) ** col["strength_size_exp"][:, None] \
-        if lognormal else None
+    names = STRENGTH_NAMES if lognormal else EQ1_NAMES
+    prog = ("t10_max", "t10_rate_t_kwh", *(("strength_size_exp",) if lognormal else ()))
+
+    def _prog(e: NDArray[np.float64], c: Mapping[str, NDArray[np.float64]]
+              ) -> NDArray[np.float64]:
+        """The energies the t-family follows: under the log-normal strength
+        ``E (x / x_ref)^phi`` (``E / E50(x)`` fixes t10), else ``E`` (one class's where
+        every class meets the same)."""
+        if lognormal:
+            factor = (x[None, :] * 1e3 / X_REF_MM) ** c["strength_size_exp"][:, None]
+            return np.asarray(e[None] * factor[:, None, :, None])
+        return e[None, :, :1] if e.strides[1] == 0 else e[None]
+
     b_surface = _surface_matrices(grid, col) if surface else None
     p = np.array(np.broadcast_to(np.asarray(feeds, dtype=float), (k, v.size, n)))
     for i in range(template.impacts):
         e = scaled_energies(energies, template.later_impact_energy_ratio**i)
-        s_q = _quantile_selection(template, x, e, col)
+        s_q = _distinct(col, names, lambda c, e=e: _quantile_selection(template, x, e, c))
         ws = weights[None] * s_q  # (k, m, n, q) broken share per quantile
-        if factor is not None:  # the log-normal strength: t10 follows E / E50(x)
-            e_prog = e[None] * factor[:, None, :, None]
-        else:  # the energies themselves; one class's where every class meets the same
-            e_prog = e[None, :, :1] if e.strides[1] == 0 else e[None]
-        new = _body_breakage(grid, e_prog, ws * p[..., None], col)
+        node, frac = _distinct(col, prog, lambda c, e=e: _t10_positions(_prog(e, c), c))
+        new = _body_breakage(grid, node, frac, ws * p[..., None], col)
         lost = ws.sum(axis=-1)
         if b_surface is not None and ratio is not None:
-            rate = col["surface_rate_kg_kj"][:, None, None, None]
-            loss = -np.expm1(-rate * (np.maximum(ratio * e[None], 0.0) / 1000.0))
+            e_s = np.maximum(ratio * e, 0.0) / 1000.0  # kJ/kg, every variant's
+            loss = _distinct(col, ("surface_rate_kg_kj",), lambda c, e_s=e_s: -np.expm1(
+                -c["surface_rate_kg_kj"][:, None, None, None] * e_s[None]))
             a = np.sum(weights[None] * (1.0 - s_q) * loss, axis=-1)
             a[..., -1] = 0.0  # the pan cannot get finer
             new += np.einsum("kij,kmj->kmi", b_surface, a * p)
