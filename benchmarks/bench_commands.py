@@ -10,7 +10,9 @@ Times, as the user runs them (``vsikit`` of this environment, ``--json``):
 * ``vsikit predict ... --rock-type granite --json`` (the band of every granite) on an
   existing database;
 * ``vsikit calibrate SITE --json`` for every example site, target < 1.0 s, each on a new
-  ``VSIKIT_DB`` (its prior reads the database).
+  ``VSIKIT_DB`` (its prior reads the database), with ``--appearance cubic --selection
+  eq1``, ``--appearance vsi --selection lognormal`` and ``--appearance vsi --selection
+  eq1`` (the VSI model) named, whichever is the default.
 
 The fastest of ``--repeats`` runs is printed with the median: the machine may be shared,
 and the fastest run is the least disturbed. The processes' CPU time (user + system) is
@@ -28,7 +30,7 @@ every vsikit module it imports.
 alternate, so a change of load hits both alike.
 
 Run: ``.venv/bin/python benchmarks/bench_commands.py [--repeats 5] [--before DIR]
-[--no-bytecode] [--only predict|calibrate]``
+[--no-bytecode] [--only predict|calibrate] [--model vsi/lognormal ...]``
 """
 
 from __future__ import annotations
@@ -48,6 +50,14 @@ VSIKIT = str(Path(sys.executable).with_name("vsikit"))
 FEED = ["--feed", "examples/feeds/feed_0_16.csv", "--rotor-radius-m", "0.255",
         "--tip-speed-m-s", "74"]
 MATERIAL = [VSIKIT, "predict", *FEED, "--material", "Diabase, Ubbarp (19 mm)", "--json"]
+#: The calibration models timed per site, named on the command line whatever the default
+#: is: the cubic appearance with Eq. 1, and the VSI model (the rock's own t-family per
+#: impact energy quantile and surface breakage) with either selection.
+CALIBRATE_MODELS: list[tuple[str, list[str]]] = [
+    (" cubic/eq1", ["--appearance", "cubic", "--selection", "eq1"]),
+    (" vsi/lognormal", ["--appearance", "vsi", "--selection", "lognormal"]),
+    (" vsi/eq1", ["--appearance", "vsi", "--selection", "eq1"]),
+]
 #: (label, command line, database: "new" file per run / "existing" file / None, target s)
 COMMANDS: list[tuple[str, list[str], str, float | None]] = [
     ("predict --material, new DB", MATERIAL, "new", 0.5),
@@ -56,9 +66,11 @@ COMMANDS: list[tuple[str, list[str], str, float | None]] = [
                                      "21.04", "--alpha", "0.94", "--json"], "new", None),
     ("predict --rock-type, existing DB", [VSIKIT, "predict", *FEED, "--rock-type", "granite",
                                           "--json"], "existing", None),
-    *((f"calibrate {site.parent.name}", [VSIKIT, "calibrate", str(site.relative_to(REPO)),
-                                         "--json"], "new", 1.0)
-      for site in sorted((REPO / "examples" / "sites").glob("*/site.toml"))),
+    *((f"calibrate {site.parent.name}{label}", [VSIKIT, "calibrate",
+                                                str(site.relative_to(REPO)), "--json", *flags],
+       "new", 1.0)
+      for site in sorted((REPO / "examples" / "sites").glob("*/site.toml"))
+      for label, flags in CALIBRATE_MODELS),
 ]
 
 
@@ -108,8 +120,14 @@ def main() -> None:
     ap.add_argument("--no-bytecode", action="store_true",
                     help="PYTHONDONTWRITEBYTECODE=1: every start compiles vsikit again")
     ap.add_argument("--only", choices=("predict", "calibrate"), default=None)
+    ap.add_argument("--model", choices=[m.strip() for m, _ in CALIBRATE_MODELS],
+                    action="append", default=None,
+                    help="time only these calibration models (repeatable)")
     args = ap.parse_args()
     todo = [c for c in COMMANDS if args.only is None or c[0].startswith(args.only)]
+    if args.model:
+        todo = [c for c in todo if not c[0].startswith("calibrate")
+                or c[0].rsplit(" ", 1)[-1] in args.model]
     with tempfile.TemporaryDirectory() as tmp_name:
         tmp = Path(tmp_name)
         versions = [Version("after", None, tmp, not args.no_bytecode)]
