@@ -33,6 +33,7 @@ Examples
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
+from functools import lru_cache
 from typing import Any
 
 import numpy as np
@@ -236,7 +237,6 @@ def vsi_products(template: VSICrusher, grid: SizeGrid, feeds: ArrayLike,
             return np.asarray(e[None] * factor[:, None, :, None])
         return e[None, :, :1] if e.strides[1] == 0 else e[None]
 
-    b_surface = _surface_matrices(grid, col) if surface else None
     p = np.array(np.broadcast_to(np.asarray(feeds, dtype=float), (k, v.size, n)))
     for i in range(template.impacts):
         e = scaled_energies(energies, template.later_impact_energy_ratio**i)
@@ -245,24 +245,36 @@ def vsi_products(template: VSICrusher, grid: SizeGrid, feeds: ArrayLike,
         node, frac = _distinct(col, prog, lambda c, e=e: _t10_positions(_prog(e, c), c))
         new = _body_breakage(grid, node, frac, ws * p[..., None], col)
         lost = ws.sum(axis=-1)
-        if b_surface is not None and ratio is not None:
+        if ratio is not None:  # the unbroken share 1 - S loses a(r E) to surface progeny
             e_s = np.maximum(ratio * e, 0.0) / 1000.0  # kJ/kg, every variant's
             loss = _distinct(col, ("surface_rate_kg_kj",), lambda c, e_s=e_s: -np.expm1(
                 -c["surface_rate_kg_kj"][:, None, None, None] * e_s[None]))
             a = np.sum(weights[None] * (1.0 - s_q) * loss, axis=-1)
             a[..., -1] = 0.0  # the pan cannot get finer
-            new += np.einsum("kij,kmj->kmi", b_surface, a * p)
+            new += _surface_progeny(grid, col, a * p)
             lost += a
         p = new + (1.0 - lost) * p
     return p
 
 
-def _surface_matrices(grid: SizeGrid, col: Mapping[str, NDArray[np.float64]]
-                      ) -> NDArray[np.float64]:
-    """Each variant's surface-progeny breakage matrix ``(k, n, n)`` (one per distinct
+def _surface_progeny(grid: SizeGrid, col: Mapping[str, NDArray[np.float64]],
+                     lost: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``(k, m, n)``: where the surface loss ``lost`` ``(k, m, n)`` of each class reports,
+    through each variant's surface-progeny breakage matrix (one per distinct
     ``(surface_size_ratio, surface_slope)``; the rate does not shape the progeny)."""
-    pairs = np.column_stack([col["surface_size_ratio"], col["surface_slope"]])
-    keys, inv = np.unique(pairs, axis=0, return_inverse=True)
-    mats = np.array([breakage_matrix(grid, SurfaceBreakage(0.0, float(r), float(s)))
-                     for r, s in keys])
-    return mats[inv.reshape(-1)]
+    keys: dict[tuple[float, float], list[int]] = {}
+    for j, key in enumerate(zip(col["surface_size_ratio"].tolist(),
+                                col["surface_slope"].tolist(), strict=True)):
+        keys.setdefault(key, []).append(j)
+    if len(keys) == 1:
+        return np.matmul(lost, _surface_matrix(grid, *next(iter(keys))).T)
+    out = np.empty_like(lost)
+    for key, rows in keys.items():
+        out[rows] = np.matmul(lost[rows], _surface_matrix(grid, *key).T)
+    return out
+
+
+@lru_cache(maxsize=256)
+def _surface_matrix(grid: SizeGrid, size_ratio: float, slope: float) -> NDArray[np.float64]:
+    """The breakage matrix of the surface progeny ``(size_ratio, slope)`` on ``grid``."""
+    return breakage_matrix(grid, SurfaceBreakage(0.0, size_ratio, slope))
