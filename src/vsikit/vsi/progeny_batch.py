@@ -117,18 +117,19 @@ def _column(values: Mapping[str, ArrayLike], rock: object, name: str, k: int
 
 
 def _distinct(col: Mapping[str, NDArray[np.float64]], names: tuple[str, ...],
-              fn: Callable[[Mapping[str, NDArray[np.float64]]], Any]) -> Any:
-    """``fn`` of the variants, evaluated once per distinct combination of the values of
-    ``names`` (all ``fn`` reads) and spread back to every variant (axis 0 of each array
-    it returns): a Jacobian's steps in one parameter share the rest's expressions."""
+              fn: Callable[..., Any], *args: Any) -> Any:
+    """``fn(*args, col)`` of the variants, evaluated once per distinct combination of the
+    values of ``names`` (all ``fn`` reads of ``col``) and spread back to every variant
+    (axis 0 of each array it returns): a Jacobian's steps in one parameter share the
+    rest's expressions."""
     rows: dict[tuple[float, ...], int] = {}
     inv = np.array([rows.setdefault(r, len(rows))
                     for r in zip(*(col[n].tolist() for n in names), strict=True)])
     if len(rows) == inv.size:
-        return fn(col)  # every variant its own
+        return fn(*args, col)  # every variant its own
     first = np.zeros(len(rows), dtype=np.intp)
     first[inv[::-1]] = np.arange(inv.size)[::-1]  # each distinct row's first variant
-    out = fn({n: v[first] for n, v in col.items()})
+    out = fn(*args, {n: v[first] for n, v in col.items()})
     return tuple(a[inv] for a in out) if isinstance(out, tuple) else out[inv]
 
 
@@ -153,11 +154,20 @@ def _quantile_selection(template: VSICrusher, x_m: NDArray[np.float64],
                                 energy_unit_j_kg=conv.energy_unit_j_kg))
 
 
-def _t10_positions(e_prog: NDArray[np.float64], col: Mapping[str, NDArray[np.float64]]
+def _t10_positions(x_m: NDArray[np.float64], lognormal: bool, e: NDArray[np.float64],
+                   col: Mapping[str, NDArray[np.float64]]
                    ) -> tuple[NDArray[np.intp], NDArray[np.float64]]:
     """Each quantile's node ``a`` of its variant's ``ln(1 - t10)`` table below its own
     value and its linear weight on node ``a + 1``, as
-    :func:`~vsikit.vsi.t_family_transfer.t_family_transfer` places them."""
+    :func:`~vsikit.vsi.t_family_transfer.t_family_transfer` places them. The t-family
+    follows ``E (x / x_ref)^phi`` under the log-normal strength (``E / E50(x)`` fixes
+    ``t10``), else the impact energy ``E`` (one class's where every class meets the
+    same energies)."""
+    if lognormal:
+        factor = (x_m[None, :] * 1e3 / X_REF_MM) ** col["strength_size_exp"][:, None]
+        e_prog = e[None] * factor[:, None, :, None]
+    else:
+        e_prog = e[None, :, :1] if e.strides[1] == 0 else e[None]
     t10max = col["t10_max"][:, None, None, None]
     rate = col["t10_rate_t_kwh"][:, None, None, None]
     t10 = np.clip(t10max * -np.expm1(-rate * (np.maximum(e_prog, 0.0) / J_KG_PER_KWH_T)),
@@ -167,6 +177,13 @@ def _t10_positions(e_prog: NDArray[np.float64], col: Mapping[str, NDArray[np.flo
     pos = np.clip((np.log1p(-t10) - n0) / (-n0 / top), 0.0, top)
     node = np.minimum(pos.astype(np.intp), top - 1)
     return node, pos - node
+
+
+def _surface_loss(e_s_kj_kg: NDArray[np.float64], col: Mapping[str, NDArray[np.float64]]
+                  ) -> NDArray[np.float64]:
+    """``a = 1 - exp(-k E_s)`` ``(k, m, n, q)``: the mass share each variant's surviving
+    particles lose at the contact energies ``e_s_kj_kg`` ``(m, n, q)`` (kJ/kg)."""
+    return -np.expm1(-col["surface_rate_kg_kj"][:, None, None, None] * e_s_kj_kg[None])
 
 
 def _body_breakage(grid: SizeGrid, node: NDArray[np.intp], frac: NDArray[np.float64],
@@ -227,28 +244,17 @@ def vsi_products(template: VSICrusher, grid: SizeGrid, feeds: ArrayLike,
     names = STRENGTH_NAMES if lognormal else EQ1_NAMES
     prog = ("t10_max", "t10_rate_t_kwh", *(("strength_size_exp",) if lognormal else ()))
 
-    def _prog(e: NDArray[np.float64], c: Mapping[str, NDArray[np.float64]]
-              ) -> NDArray[np.float64]:
-        """The energies the t-family follows: under the log-normal strength
-        ``E (x / x_ref)^phi`` (``E / E50(x)`` fixes t10), else ``E`` (one class's where
-        every class meets the same)."""
-        if lognormal:
-            factor = (x[None, :] * 1e3 / X_REF_MM) ** c["strength_size_exp"][:, None]
-            return np.asarray(e[None] * factor[:, None, :, None])
-        return e[None, :, :1] if e.strides[1] == 0 else e[None]
-
     p = np.array(np.broadcast_to(np.asarray(feeds, dtype=float), (k, v.size, n)))
     for i in range(template.impacts):
         e = scaled_energies(energies, template.later_impact_energy_ratio**i)
-        s_q = _distinct(col, names, lambda c, e=e: _quantile_selection(template, x, e, c))
+        s_q = _distinct(col, names, _quantile_selection, template, x, e)
         ws = weights[None] * s_q  # (k, m, n, q) broken share per quantile
-        node, frac = _distinct(col, prog, lambda c, e=e: _t10_positions(_prog(e, c), c))
+        node, frac = _distinct(col, prog, _t10_positions, x, lognormal, e)
         new = _body_breakage(grid, node, frac, ws * p[..., None], col)
         lost = ws.sum(axis=-1)
         if ratio is not None:  # the unbroken share 1 - S loses a(r E) to surface progeny
             e_s = np.maximum(ratio * e, 0.0) / 1000.0  # kJ/kg, every variant's
-            loss = _distinct(col, ("surface_rate_kg_kj",), lambda c, e_s=e_s: -np.expm1(
-                -c["surface_rate_kg_kj"][:, None, None, None] * e_s[None]))
+            loss = _distinct(col, ("surface_rate_kg_kj",), _surface_loss, e_s)
             a = np.sum(weights[None] * (1.0 - s_q) * loss, axis=-1)
             a[..., -1] = 0.0  # the pan cannot get finer
             new += _surface_progeny(grid, col, a * p)
