@@ -1,6 +1,7 @@
 """The commands import what they use: ``vsikit predict`` (with a database rock, on a new
 and on an existing SQLite file) loads neither SQLAlchemy nor pandas nor scipy, ``vsikit
-calibrate`` not SQLAlchemy, pandas or scipy.stats, and loading the command line itself
+calibrate`` (the cubic model and the VSI model, with either selection) not SQLAlchemy,
+pandas or any of scipy, and loading the command line itself
 no numpy. Not a timing test (benchmarks/bench_commands.py times them): a module that comes
 back into one of these paths fails here, whatever the machine's speed."""
 
@@ -72,12 +73,18 @@ def test_a_rock_type_band_imports_no_database_layer(tmp_path):
     assert "vsikit.materials.band" in mods and heavy_in(mods, HEAVY) == []
 
 
-def test_calibrate_imports_no_database_layer_or_scipy_stats_or_optimize(tmp_path):
-    mods = loaded(["calibrate", "examples/sites/diabase_one_feed/site.toml", "--json"],
-                  tmp_path / "rocks.sqlite")
+@pytest.mark.parametrize("model", [[], ["--appearance", "cubic", "--selection", "eq1"],
+                                   ["--appearance", "vsi", "--selection", "lognormal"],
+                                   ["--appearance", "vsi", "--selection", "eq1"]])
+def test_calibrate_imports_no_database_layer_or_scipy(tmp_path, model):
+    """Neither the cubic model nor the VSI model (batched: no scipy trust region, and the
+    log-normal strength's normal CDF in numpy) loads any of scipy."""
+    mods = loaded(["calibrate", "examples/sites/diabase_one_feed/site.toml", "--json",
+                   *model], tmp_path / "rocks.sqlite")
     assert "vsikit.calibration.local_fit" in mods                  # it did fit
-    assert heavy_in(mods, ("sqlalchemy", "pandas", "scipy.stats", "scipy.optimize",
-                           "matplotlib")) == []
+    if "vsi" in model:
+        assert "vsikit.vsi.progeny_batch" in mods                  # the VSI model, batched
+    assert heavy_in(mods, ("sqlalchemy", "pandas", "scipy", "matplotlib")) == []
 
 
 #: A database as schema version 1 wrote it (one row): opening it needs a migration.
