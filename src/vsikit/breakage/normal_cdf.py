@@ -5,7 +5,8 @@
 ``erfcx`` is smooth and slowly varying on ``u >= 0``; in the variable
 ``t = (u - K) / (u + K)`` (:data:`MAP_SCALE` ``K``) it is interpolated by a Chebyshev
 series of degree :data:`DEGREE` on ``0 <= u <=`` :data:`U_MAX`, whose coefficients are
-computed once from :func:`math.erfc` at the Chebyshev nodes. Beyond :data:`U_MAX`
+computed once from :func:`math.erfc` at the Chebyshev nodes (and evaluated as the
+polynomial they sum to, by Horner's scheme: two array operations per degree). Beyond :data:`U_MAX`
 (``|z| > 8.5``) ``Phi`` is taken as 0 or 1 (off by less than ``erfc(6) / 2`` = 1e-17).
 Absolute error below 1e-14 everywhere (``tests/breakage/test_normal_cdf.py`` checks it
 against scipy's ``ndtr``): this replaces ``scipy.special.ndtr``, whose import costs
@@ -51,20 +52,41 @@ def _coefficients() -> tuple[float, ...]:
     return tuple(coef)
 
 
+@lru_cache(maxsize=1)
+def _power_coefficients() -> tuple[float, ...]:
+    """:func:`_coefficients` as a polynomial in ``s`` (constant term first): the
+    Chebyshev polynomials expanded by ``T_k+1 = 2 s T_k - T_k-1``. Every coefficient is
+    below 1 in magnitude, so Horner's scheme loses nothing to cancellation.
+
+    >>> max(abs(a) for a in _power_coefficients()) < 1.0
+    True
+    """
+    cheb = _coefficients()
+    rows = [[1.0], [0.0, 1.0]]
+    while len(rows) < len(cheb):
+        up = [0.0] + [2.0 * a for a in rows[-1]]
+        down = rows[-2] + [0.0] * (len(up) - len(rows[-2]))
+        rows.append([a - b for a, b in zip(up, down, strict=True)])
+    power = [0.0] * len(cheb)
+    for ck, row in zip(cheb, rows, strict=True):
+        for i, a in enumerate(row):
+            power[i] += ck * a
+    return tuple(power)
+
+
 def _erfcx(u: NDArray[np.float64]) -> NDArray[np.float64]:
-    """``erfcx(u)`` for ``0 <= u <= U_MAX`` (Clenshaw's recurrence); finite beyond."""
+    """``erfcx(u)`` for ``0 <= u <= U_MAX`` (Horner's scheme in ``s``); finite beyond,
+    NaN at ``u = inf``."""
     with np.errstate(invalid="ignore"):
-        t = (u - MAP_SCALE) / (u + MAP_SCALE)
-    s2 = 2.0 * ((t + 1.0) * (2.0 / (_T_MAX + 1.0)) - 1.0)
-    c = _coefficients()
-    b1 = np.zeros_like(u)
-    b2 = np.zeros_like(u)
-    for ck in c[:0:-1]:
-        b0 = s2 * b1
-        b0 -= b2
-        b0 += ck
-        b1, b2 = b0, b1
-    return np.asarray(0.5 * s2 * b1 - b2 + c[0])
+        s = u / (u + MAP_SCALE)  # (t + 1) / 2
+    s *= 4.0 / (_T_MAX + 1.0)
+    s -= 1.0
+    power = _power_coefficients()
+    acc = np.full_like(s, power[-1])
+    for a in power[-2::-1]:
+        acc *= s
+        acc += a
+    return acc
 
 
 def normal_cdf(z: ArrayLike) -> NDArray[np.float64]:
@@ -73,8 +95,16 @@ def normal_cdf(z: ArrayLike) -> NDArray[np.float64]:
     >>> float(normal_cdf(-8.0)) < 1e-15, float(normal_cdf(0.5) + normal_cdf(-0.5))
     (True, 1.0)
     """
-    x = np.asarray(z, dtype=float)
-    u = np.abs(x) * (1.0 / math.sqrt(2.0))
-    tail = 0.5 * np.exp(-u * u) * _erfcx(u)  # Phi(-|z|)
-    tail = np.where(u > U_MAX, 0.0, tail)
-    return np.asarray(np.where(x < 0.0, tail, 1.0 - tail))
+    x = np.array(z, dtype=float, ndmin=1)
+    u = np.abs(x)
+    u *= 1.0 / math.sqrt(2.0)
+    tail = _erfcx(u)  # Phi(-|z|) = exp(-u^2) erfcx(u) / 2, in place
+    g = np.square(u)
+    np.negative(g, out=g)
+    np.exp(g, out=g)
+    tail *= g
+    tail *= 0.5
+    tail[u > U_MAX] = 0.0
+    out = 1.0 - tail
+    np.copyto(out, tail, where=x < 0.0)
+    return out.reshape(np.shape(z))
