@@ -170,13 +170,21 @@ def _t10_positions(x_m: NDArray[np.float64], lognormal: bool, e: NDArray[np.floa
         e_prog = e[None, :, :1] if e.strides[1] == 0 else e[None]
     t10max = col["t10_max"][:, None, None, None]
     rate = col["t10_rate_t_kwh"][:, None, None, None]
-    t10 = np.clip(t10max * -np.expm1(-rate * (np.maximum(e_prog, 0.0) / J_KG_PER_KWH_T)),
-                  1e-9, 1 - 1e-9)
+    a = np.maximum(e_prog, 0.0) * (-rate / J_KG_PER_KWH_T)  # in place from here
+    np.expm1(a, out=a)
+    a *= -t10max  # t10 = t10_max (1 - exp(-b E))
+    np.clip(a, 1e-9, 1 - 1e-9, out=a)
+    np.negative(a, out=a)
+    np.log1p(a, out=a)  # ln(1 - t10)
     n0 = np.log1p(-t10max)
     top = T10_NODES - 1
-    pos = np.clip((np.log1p(-t10) - n0) / (-n0 / top), 0.0, top)
-    node = np.minimum(pos.astype(np.intp), top - 1)
-    return node, pos - node
+    a -= n0
+    a *= top / -n0
+    np.clip(a, 0.0, top, out=a)  # the position among the nodes
+    node = a.astype(np.intp)
+    np.minimum(node, top - 1, out=node)
+    a -= node
+    return node, a
 
 
 def _surface_loss(e_s_kj_kg: NDArray[np.float64], col: Mapping[str, NDArray[np.float64]]
