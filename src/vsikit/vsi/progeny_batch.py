@@ -170,12 +170,15 @@ def _t10_positions(x_m: NDArray[np.float64], lognormal: bool, e: NDArray[np.floa
         e_prog = e[None, :, :1] if e.strides[1] == 0 else e[None]
     t10max = col["t10_max"][:, None, None, None]
     rate = col["t10_rate_t_kwh"][:, None, None, None]
+    # exp and log, not expm1 and log1p (twice as fast): ln(1 - t10) to 1e-16 absolute,
+    # what places a quantile between the nodes (their spacing is 1e-3 or more)
     a = np.maximum(e_prog, 0.0) * (-rate / J_KG_PER_KWH_T)  # in place from here
-    np.expm1(a, out=a)
+    np.exp(a, out=a)
+    a -= 1.0
     a *= -t10max  # t10 = t10_max (1 - exp(-b E))
     np.clip(a, 1e-9, 1 - 1e-9, out=a)
-    np.negative(a, out=a)
-    np.log1p(a, out=a)  # ln(1 - t10)
+    np.subtract(1.0, a, out=a)
+    np.log(a, out=a)  # ln(1 - t10)
     n0 = np.log1p(-t10max)
     top = T10_NODES - 1
     a -= n0
@@ -191,7 +194,9 @@ def _surface_loss(e_s_kj_kg: NDArray[np.float64], col: Mapping[str, NDArray[np.f
                   ) -> NDArray[np.float64]:
     """``a = 1 - exp(-k E_s)`` ``(k, m, n, q)``: the mass share each variant's surviving
     particles lose at the contact energies ``e_s_kj_kg`` ``(m, n, q)`` (kJ/kg)."""
-    return -np.expm1(-col["surface_rate_kg_kj"][:, None, None, None] * e_s_kj_kg[None])
+    a = np.exp(-col["surface_rate_kg_kj"][:, None, None, None] * e_s_kj_kg[None])
+    np.subtract(1.0, a, out=a)  # 1 - exp, not -expm1: 1e-16 of the class's mass
+    return a
 
 
 def _body_breakage(grid: SizeGrid, node: NDArray[np.intp], frac: NDArray[np.float64],
