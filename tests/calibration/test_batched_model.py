@@ -35,12 +35,7 @@ def test_batched_residuals_are_the_one_by_one_residuals(appearance: str, impacts
                    for c in cuts[:1]]
     cal = Calibrator(selection="eq1", appearance=appearance, impacts=impacts)
     prob = cal.problem(cuts)
-    zs = _random_z(prob, 70)  # more than one chunk
-    many = prob.residuals_many(zs)
-    assert isinstance(prob._batched, BatchedModel)
-    one = np.array([prob.residuals(z) for z in zs])
-    assert many.shape == one.shape == (70, prob.n_residuals)
-    assert np.max(np.abs(many - one)) < 1e-9
+    zs = assert_batched_residuals_are_the_one_by_one(prob)
     post = Posterior(prob, cal.prior, 0.8)
     assert np.max(np.abs(post.residuals_many(zs[:3])[1] - post.residuals(zs[1]))) < 1e-9
 
@@ -100,22 +95,43 @@ def test_local_fit_reaches_scipys_optimum_of_a_calibration() -> None:
 
 
 def test_batched_band_draws_give_the_machines_bands() -> None:
+
+
+    cuts = _cuts((60.0, 70.0, 80.0))
+    cal = Calibrator(appearance="cubic", selection="eq1", seed=0).fit([cuts[0], cuts[2]])
+    assert_batched_bands_are_the_machines(cal, cuts[1], rtol=1e-12, atol=1e-10)
+
+
+def assert_batched_residuals_are_the_one_by_one(prob: CalibrationProblem) -> np.ndarray:
+    """70 random vectors (more than one chunk): batched and one-by-one residuals agree to
+    1e-9 %-points; returns the vectors."""
+    zs = _random_z(prob, 70)
+    many = prob.residuals_many(zs)
+    assert isinstance(prob._batched, BatchedModel)
+    one = np.array([prob.residuals(z) for z in zs])
+    assert many.shape == one.shape == (70, prob.n_residuals)
+    assert np.max(np.abs(many - one)) < 1e-9
+    return zs
+
+
+def assert_batched_bands_are_the_machines(cal: Calibrator, cut: BeltCut, rtol: float,
+                                          atol: float) -> None:
+    """The fit's bands at ``cut``'s feed (70 and 85 m/s), batched and machine by machine,
+    agree to ``rtol`` on P20/P50/P80 and ``atol`` (%-points) on the passing curves."""
     from unittest.mock import patch
 
     from vsikit.calibration import calibrator
 
-    cuts = _cuts((60.0, 70.0, 80.0))
-    cal = Calibrator(appearance="cubic", selection="eq1", seed=0).fit([cuts[0], cuts[2]])
-    args = (cuts[1].feed, [70.0, 85.0], cuts[1].rotor_radius_m)
+    args = (cut.feed, [70.0, 85.0], cut.rotor_radius_m)
     batched = cal.prediction_bands(*args)
     with patch.object(calibrator, "draw_products", lambda *a: None):  # machine by machine
         machines = cal.prediction_bands(*args)
     for a, b in zip(batched, machines, strict=True):
         for x in (20, 50, 80):
-            assert np.allclose(a[f"P{x}_band_mm"], b[f"P{x}_band_mm"], rtol=1e-12, atol=0.0)
+            assert np.allclose(a[f"P{x}_band_mm"], b[f"P{x}_band_mm"], rtol=rtol, atol=0.0)
         for side in ("low", "high"):
             assert np.allclose(a["passing_band_pct"][side], b["passing_band_pct"][side],
-                               rtol=0.0, atol=1e-10)
+                               rtol=0.0, atol=atol)
 
 
 def test_a_model_the_batched_expression_does_not_reproduce_goes_one_by_one() -> None:

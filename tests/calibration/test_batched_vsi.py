@@ -8,12 +8,16 @@ from unittest.mock import patch
 
 import numpy as np
 import pytest
+from test_batched_model import (
+    _random_z,
+    assert_batched_bands_are_the_machines,
+    assert_batched_residuals_are_the_one_by_one,
+)
 
 from vsikit.breakage import RockParameters
-from vsikit.calibration import BeltCut, Calibrator, calibrator, synthetic_cuts
+from vsikit.calibration import BeltCut, Calibrator, synthetic_cuts
 from vsikit.calibration.batched import BatchedModel
 from vsikit.calibration.parameters import STRENGTH_NAMES, VSI_NAMES
-from vsikit.calibration.problem import CalibrationProblem
 from vsikit.psd import RosinRammler
 from vsikit.vsi.energy import FixedEnergy
 
@@ -31,11 +35,6 @@ def _cuts(speeds: tuple[float, ...] = (60.0, 70.0, 80.0)) -> list[BeltCut]:
                    for c in cuts[:1]]
 
 
-def _random_z(prob: CalibrationProblem, k: int, seed: int = 0) -> np.ndarray:
-    lo, hi = prob.space.z_bounds
-    return lo + (hi - lo) * np.random.default_rng(seed).uniform(size=(k, lo.size))
-
-
 @pytest.mark.parametrize(("selection", "vary", "impacts"), [
     ("eq1", None, 1), ("lognormal", None, 1), ("eq1", ALL_EQ1, 2),
     ("lognormal", ALL_LOGNORMAL, 2)])
@@ -44,12 +43,7 @@ def test_batched_vsi_residuals_are_the_one_by_one_residuals(
     """On the default energy source (analytic exit energy with the DEM's spread)."""
     cal = Calibrator(appearance="vsi", selection=selection, impacts=impacts, vary=vary)
     prob = cal.problem(_cuts())
-    zs = _random_z(prob, 70)  # more than one chunk
-    many = prob.residuals_many(zs)
-    assert isinstance(prob._batched, BatchedModel)
-    one = np.array([prob.residuals(z) for z in zs])
-    assert many.shape == one.shape == (70, prob.n_residuals)
-    assert np.max(np.abs(many - one)) < 1e-9
+    zs = assert_batched_residuals_are_the_one_by_one(prob)
     sim_many = prob.simulated_pct_many(zs[:5])
     assert np.max(np.abs(sim_many[3] - prob.simulated_pct(zs[3]))) < 1e-9
 
@@ -78,16 +72,7 @@ def test_a_vsi_cascade_goes_vector_by_vector() -> None:
 def test_batched_vsi_band_draws_give_the_machines_bands(selection: str) -> None:
     cuts = _cuts((60.0, 70.0, 80.0))
     cal = Calibrator(seed=0, appearance="vsi", selection=selection).fit([cuts[0], cuts[2]])
-    args = (cuts[1].feed, [70.0, 85.0], cuts[1].rotor_radius_m)
-    batched = cal.prediction_bands(*args)
-    with patch.object(calibrator, "draw_products", lambda *a: None):  # machine by machine
-        machines = cal.prediction_bands(*args)
-    for a, b in zip(batched, machines, strict=True):
-        for x in (20, 50, 80):
-            assert np.allclose(a[f"P{x}_band_mm"], b[f"P{x}_band_mm"], rtol=1e-9, atol=0.0)
-        for side in ("low", "high"):
-            assert np.allclose(a["passing_band_pct"][side], b["passing_band_pct"][side],
-                               rtol=0.0, atol=1e-9)
+    assert_batched_bands_are_the_machines(cal, cuts[1], rtol=1e-9, atol=1e-9)
 
 
 def test_a_vsi_fit_searches_with_batched_jacobians() -> None:

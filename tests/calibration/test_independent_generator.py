@@ -79,7 +79,8 @@ def test_generator_is_a_plausible_vsi():
     "0.07); with Table 3's 4 mm rows in the granite prior the MAP lands in the 1.8 basin, "
     "whose data fit is worse (Eq. 3: 29.4 against 21.3) and whose 65 m/s P80 misses by 9.9 % "
     "(limit 8 %); the log-normal strength (selection='lognormal', fitting E50, its spread "
-    "and a size exponent) passes the same test; Eq. 1 stays the calibrator's default"))
+    "and a size exponent, the calibrator's default) passes the same test; Eq. 1 is the "
+    "thesis's model"))
 def test_two_speeds_predict_the_third_and_extrapolate():
     _predict_the_third("eq1")
 

@@ -26,19 +26,29 @@ FEED = read_psd_csv(Path(__file__).resolve().parents[2] / "examples" / "feeds" /
                     "feed_0_16.csv")
 
 
-@pytest.mark.slow
-def test_lognormal_parameters_labelled_cuts_cover_the_truth() -> None:
+def coverage_of_cuts_labels(true: RockParameters, true_values: dict[str, float],
+                            **model: str) -> dict[str, tuple[float, int]]:
+    """Per parameter labelled ``cuts`` in any of 20 seeded draws (69 + 79 m/s, sieving
+    noise, Table 3's granite prior): the share of those draws whose 90 % interval holds
+    the truth, and their number."""
     prior = table3_prior("granite")
     hits: dict[str, list[bool]] = {}
     for seed in range(20):
-        cuts = synthetic_cuts(TRUE, FEED, [69.0, 79.0], noise_pct=1.0, feed_noise_pct=0.0,
+        cuts = synthetic_cuts(true, FEED, [69.0, 79.0], noise_pct=1.0, feed_noise_pct=0.0,
                               seed=seed, sieving=True)
-        res = Calibrator(appearance="cubic", seed=0, prior=prior, n_candidates=32, n_starts=3,
-                         selection="lognormal").fit(cuts).result_
+        res = Calibrator(seed=0, prior=prior, n_candidates=32, n_starts=3, **model
+                         ).fit(cuts).result_
         for k, d in res.determination.items():
             if res.sources[k] == "cuts":
-                hits.setdefault(k, []).append(d.interval[0] <= TRUE_VALUES[k] <= d.interval[1])
+                hits.setdefault(k, []).append(d.interval[0] <= true_values[k] <= d.interval[1])
     coverage = {k: (float(np.mean(v)), len(v)) for k, v in hits.items()}
     print("coverage of parameters labelled cuts (share, draws):", coverage)
+    return coverage
+
+
+@pytest.mark.slow
+def test_lognormal_parameters_labelled_cuts_cover_the_truth() -> None:
+    coverage = coverage_of_cuts_labels(TRUE, TRUE_VALUES, appearance="cubic",
+                                       selection="lognormal")
     assert "e50_kj_kg" in coverage, coverage
     assert all(share >= 0.8 for share, n in coverage.values() if n >= 5), coverage

@@ -42,7 +42,8 @@ def test_corpus_covers_every_endpoint(served: tuple[TestClient, Path]) -> None:
                                                            "GET /api/workspace",
                                                            "GET /api/jobs",
                                                            "GET /api/optimize/cases",
-                                                           "GET /api/survey/list"}
+                                                           "GET /api/survey/list",
+                                                           "GET /api/calibrate/models"}
     have = {c.endpoint.replace("{path}", "path").replace("{id}", "id") for c in CASES}
     wanted = {w.replace("{path}", "path") for w in wanted}
     assert wanted <= have, wanted - have
