@@ -111,6 +111,7 @@ def loose_parameters(post: Any, z: NDArray[np.float64], candidates: Sequence[str
 def loose_messages(loose: Mapping[str, tuple[float, ...]]) -> list[str]:
     """One note per parameter :func:`loose_parameters` found, for the calibration's messages."""
     return [f"{k}: set to {f:g} x its fitted value (the others refitted) the fit's data RMS "
-            f"goes from {b:.3g} to {r:.3g} %-points, less than {NOISE_SHARE:g} x the residual "
-            f"SD {sd:.3g} above it: the cuts do not fix it; stored as prior"
+            f"(passing and fine rows) goes from {b:.3g} to {r:.3g} %-points, less than "
+            f"{NOISE_SHARE:g} x the residual SD {sd:.3g} above it: the cuts do not fix it; "
+            "stored as prior"
             for k, (f, r, b, sd) in loose.items()]

@@ -155,6 +155,7 @@ def _format(o: dict[str, Any]) -> str:
     lines.append(f"  {'':18s} {'value':>10} {'90 % interval':>19} {'rel. SE':>8} "
                  f"{'post/prior SD':>13}  from")
     own = SELECTION_MODEL_NAMES.get(o.get("selection", "eq1"), SELECTION_MODEL_NAMES["eq1"])
+    marks = 0
     for k in (*own, *(n for n in det if n not in own)):
         d = det.get(k)
         if d is None:
@@ -164,10 +165,18 @@ def _format(o: dict[str, Any]) -> str:
                 lines.append(f"  {k:18s} {p[k]:10.4g}   ({held})")
             continue
         lo, hi = d["interval_90"]
+        stored = p.get("param_sources", {}).get(k, d["source"])
+        overruled = stored == "prior" and d["source"] != "prior"
+        marks += overruled
         lines.append(f"  {k:18s} {d['value']:10.4g} {lo:9.4g} - {hi:<9.4g} "
                      f"{_pct(d['relative_stderr']):>8} {_num(d['shrinkage']):>13}  "
-                     f"{p.get('param_sources', {}).get(k, d['source'])}")  # as stored
-    lines.append("  beta    " + ", ".join(f"{b:.4g}" for b in p["beta"]))
+                     f"{stored}{'*' if overruled else ''}")  # as stored
+    if marks:
+        lines.append("  * its posterior/prior SD alone would credit the cuts, but set to 2x or "
+                     "0.5x (the others refitted) it leaves the fit within the noise (notes "
+                     "below): stored as prior")
+    if o.get("appearance", "cubic") == "cubic":
+        lines.append("  beta    " + ", ".join(f"{b:.4g}" for b in p["beta"]))
     cut_dirs = [d for d in o.get("directions", ()) if d["source"] == "cuts"]
     if o.get("derived") or cut_dirs:
         lines.append("what the cuts fix (90 % interval, posterior/prior SD):")

@@ -43,7 +43,8 @@ from vsikit.vsi.rock_batch import products_of_machines
 #: Default band level and number of Monte Carlo draws.
 BAND_LEVEL = 0.9
 N_DRAWS = 200
-BAND_METHOD = ("Monte Carlo over the Laplace posterior of the calibrated parameters "
+BAND_METHOD = ("Monte Carlo over the posterior of the calibrated parameters (the Laplace "
+               "covariance, corrected by importance sampling where the calibration could) "
                "plus Gaussian residual scatter of the belt cuts")
 
 
