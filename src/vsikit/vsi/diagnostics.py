@@ -12,10 +12,12 @@ Three situations make a prediction less informative than it looks, and front end
   alone and a higher tip speed changes little above the finest saturated size;
 * **outside the calibrated top size**: the feed is coarser than the top size the rock was
   calibrated on (its record's ``top_size_mm``), so Eq. 1 is extrapolated in size;
-* **size scaling from the prior**: the feed is much finer than the calibration's and the
-  rock's size exponent (``strength_size_exp``, or Eq. 1's ``alpha``) came from the rock
-  type's prior, not from its cuts: two speeds on one feed seldom fix how strength scales
-  with size, and a finer feed's prediction leans on that prior.
+* **size scaling from the prior, or extrapolated**: the feed is much finer than the
+  calibration's and the rock's size exponent (``strength_size_exp``, or Eq. 1's
+  ``alpha``) came from the rock type's prior, not from its cuts (``size-scaling-from-prior``),
+  or was fitted to cuts (``size-scaling-extrapolated``) that may not have included a feed
+  this fine: two speeds on one feed seldom fix how strength scales with size (measured:
+  a 0/16 fit predicting a 0/8 feed missed P20 by +35 to +96 %, docs/model.md).
 
 Each check returns a :class:`ModelWarning` (a code, a message and numbers) or ``None``.
 
@@ -148,18 +150,28 @@ def top_size_warning(feed: PSD, calibrated_top_size_mm: float | None,
 
 def size_scaling_warning(feed: PSD, rock: RockParameters) -> ModelWarning | None:
     """Warn when the feed's top size (P98) is well below the rock's calibrated top size and
-    the rock's size exponent is labelled as taken from the prior (or held)."""
+    the rock's size exponent is labelled as taken from the prior (or held), or as fitted
+    to its cuts (a published row's is neither: it says nothing)."""
     top_cal = rock.top_size_mm
     source = getattr(rock, "source", None)
     if top_cal is None or source is None:
         return None
     name = "strength_size_exp" if rock.selection == "lognormal" else "alpha"
-    if source(name) not in ("prior", "held"):
+    label = source(name)
+    if label not in ("prior", "held", "cuts"):
         return None
     top = float(feed.pxx_mm(98.0))
     if top * TOP_SIZE_FACTOR >= top_cal:
         return None
     who = f"rock {rock.name}" if rock.name else "the rock"
+    if label == "cuts":
+        return ModelWarning(
+            "size-scaling-extrapolated",
+            f"{who} was calibrated on feeds up to {top_cal:g} mm and this feed reaches "
+            f"{top:.3g} mm (P98): unless its cuts included a feed this fine, how its strength "
+            f"scales with size ({name} = {getattr(rock, name):.3g}) is extrapolated here, and "
+            "one feed's two speeds seldom fix it",
+            {"feed_P98_mm": top, "calibrated_top_size_mm": float(top_cal), "parameter": name})
     return ModelWarning(
         "size-scaling-from-prior",
         f"{who} was calibrated on feeds up to {top_cal:g} mm and its size exponent ({name} "
