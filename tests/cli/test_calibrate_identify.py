@@ -83,5 +83,11 @@ def test_text_output_shows_intervals_and_sources(tmp_path: Path) -> None:
     res = runner.invoke(app, ["calibrate", str(SITE), "--db", str(tmp_path / "r.sqlite")])
     assert res.exit_code == 0, res.output
     line = next(ln for ln in res.stdout.splitlines() if ln.strip().startswith("e50_kj_kg"))
-    assert " - " in line and line.rstrip().endswith(("cuts", "prior"))
+    assert " - " in line and line.rstrip().endswith(("cuts", "prior", "prior*"))
     assert "what the cuts fix" in res.stdout and "feed selected for breakage" in res.stdout
+    # a stored 'prior' that the posterior/prior SD alone would credit to the cuts is marked
+    # and explained once; the cubic's beta line belongs to the cubic only
+    marked = [ln for ln in res.stdout.splitlines() if ln.rstrip().endswith("prior*")]
+    if marked:
+        assert res.stdout.count("* its posterior/prior SD alone would credit the cuts") == 1
+    assert "  beta  " not in res.stdout
