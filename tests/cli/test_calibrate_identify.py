@@ -91,3 +91,5 @@ def test_text_output_shows_intervals_and_sources(tmp_path: Path) -> None:
     if marked:
         assert res.stdout.count("* its posterior/prior SD alone would credit the cuts") == 1
     assert "  beta  " not in res.stdout
+    bands = [ln.split(" m/s")[0] for ln in res.stdout.splitlines() if ln.startswith("90 % band")]
+    assert bands == [f"90 % band at {v}" for v in (65, 69, 74, 79, 85)]  # extrapolated too

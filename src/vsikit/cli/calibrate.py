@@ -199,8 +199,9 @@ def _format(o: dict[str, Any]) -> str:
         lines.append(f"extrapolated {e['tip_speed_m_s']:g} m/s: P20 {e['P20_predicted_mm']:.3f}"
                      f", P50 {e['P50_predicted_mm']:.3f}, P80 {e['P80_predicted_mm']:.3f} mm, "
                      f"{e['filler_pct_pred']:.2f} % below 0.063 mm")
-    for r in o["validation"]:
-        if "P50_pred_band_mm" in r:
+    for r in sorted((*o["validation"], *o["extrapolation"]),  # the extrapolated speeds' too
+                    key=lambda row: float(row["tip_speed_m_s"])):
+        if r.get("P50_pred_band_mm") is not None:
             lines.append(f"90 % band at {r['tip_speed_m_s']:g} m/s: " + ", ".join(
                 f"{k} {r[k + '_pred_band_mm'][0]:.3f} - {r[k + '_pred_band_mm'][1]:.3f} mm"
                 for k in ("P20", "P50", "P80")))
