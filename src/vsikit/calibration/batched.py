@@ -49,7 +49,8 @@ from numpy.typing import NDArray
 from vsikit.breakage.appearance import CubicAppearance
 from vsikit.breakage.matrix import stacked_breakage_matrices
 from vsikit.breakage.selection import selection
-from vsikit.calibration.parameters import CUBIC_NAMES, SELECTION_NAMES
+from vsikit.breakage.strength import lognormal_selection
+from vsikit.calibration.parameters import CUBIC_NAMES, SELECTION_NAMES, STRENGTH_NAMES
 from vsikit.psd.grid import SizeGrid
 from vsikit.vsi.crusher import VSICrusher
 from vsikit.vsi.progeny_batch import VARIANT_NAMES, vsi_path, vsi_products
@@ -158,16 +159,22 @@ class BatchedModel:
 def selections_of_draws(prob: Any, zs: NDArray[np.float64], cut: Any) -> NDArray[np.float64]:
     """First-impact selection ``(draws, n)`` of ``cut`` for each row of ``zs``: what
     ``prob.crusher(...).selections`` gives one draw at a time, for all draws in one array
-    expression (the energies at the cut's speed are the same for every draw)."""
+    expression (the energies at the cut's speed are the same for every draw), under the
+    problem's selection model (thesis Eq. 1 or the log-normal strength)."""
     values = prob.space.values_many(zs)
     vsi = prob.crusher(prob.space.values(zs[0]), cut.rotor_radius_m)
     conv = vsi.rock.energy_convention
     e, w = vsi.energy_source.class_energies(prob.grid, np.array([cut.tip_speed_m_s]),
                                             vsi.rotor_radius_m)
-    col = {k: values[k][:, None, None] for k in SELECTION_NAMES}
-    s_q = selection(prob.grid.representative_m[None, :, None], e[0][None], col["f_mat"],
-                    col["e0_min"], col["alpha"], size_unit_m=conv.size_unit_m,
-                    energy_unit_j_kg=conv.energy_unit_j_kg)
+    x = prob.grid.representative_m[None, :, None]
+    if prob.space.selection == "lognormal":
+        col = {k: values[k][:, None, None] for k in STRENGTH_NAMES}
+        s_q = lognormal_selection(x, e[0][None], col["e50_kj_kg"], col["strength_sd"],
+                                  col["strength_size_exp"])
+    else:
+        col = {k: values[k][:, None, None] for k in SELECTION_NAMES}
+        s_q = selection(x, e[0][None], col["f_mat"], col["e0_min"], col["alpha"],
+                        size_unit_m=conv.size_unit_m, energy_unit_j_kg=conv.energy_unit_j_kg)
     np.multiply(s_q, w[0][None], out=s_q)  # in place: a thousand draws' array is large
     return np.asarray(s_q.sum(axis=-1))
 

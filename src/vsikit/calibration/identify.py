@@ -40,9 +40,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from vsikit.breakage.selection import threshold_energy_j_kg
-from vsikit.breakage.strength import lognormal_selection, median_strength_j_kg
+from vsikit.breakage.strength import median_strength_j_kg
 from vsikit.calibration.batched import selections_of_draws
-from vsikit.calibration.parameters import LOG_PARAMS, STRENGTH_NAMES
+from vsikit.calibration.parameters import LOG_PARAMS
 
 #: Level of every interval reported by a calibration.
 LEVEL = 0.9
@@ -331,21 +331,6 @@ def derived_quantity(name: str, fn: Callable[[NDArray[np.float64]], float],
 MIN_CLASS_SHARE = 0.01
 
 
-def lognormal_selections_of_draws(prob: Any, zs: NDArray[np.float64], cut: Any
-                                   ) -> NDArray[np.float64]:
-    """First-impact selection ``(draws, n)`` of ``cut`` under the log-normal strength for
-    each row of ``zs`` (:func:`~vsikit.calibration.batched.selections_of_draws` for Eq. 1):
-    ``S`` per energy quantile of each class, weighted by the quantiles' shares."""
-    values = prob.space.values_many(zs)
-    vsi = prob.crusher(prob.space.values(zs[0]), cut.rotor_radius_m)
-    e, w = vsi.energy_source.class_energies(prob.grid, np.array([cut.tip_speed_m_s]),
-                                            vsi.rotor_radius_m)
-    col = {k: values[k][:, None, None] for k in STRENGTH_NAMES}
-    s_q = lognormal_selection(prob.grid.representative_m[None, :, None], e[0][None],
-                              col["e50_kj_kg"], col["strength_sd"], col["strength_size_exp"])
-    return np.asarray((s_q * w[0][None]).sum(axis=-1))
-
-
 def breakage_quantities(prob: Any, z: NDArray[np.float64], cov_z: NDArray[np.float64],
                         prior_sd_z: NDArray[np.float64],
                         reference_z: NDArray[np.float64] | None = None
@@ -392,8 +377,8 @@ def breakage_quantities(prob: Any, z: NDArray[np.float64], cov_z: NDArray[np.flo
         return lambda zz: float(100.0 * np.sum(cut.feed.fractions * selected(zz, cut)))
 
     def broken_batch(cut: Any) -> Callable[[NDArray[np.float64]], NDArray[np.float64]]:
-        draws = lognormal_selections_of_draws if lognormal else selections_of_draws
-        return lambda zs: 100.0 * np.sum(cut.feed.fractions * draws(prob, zs, cut), axis=1)
+        return lambda zs: 100.0 * np.sum(cut.feed.fractions * selections_of_draws(prob, zs, cut),
+                                         axis=1)
 
     def e50_batch(zs: NDArray[np.float64]) -> NDArray[np.float64]:
         values = prob.space.values_many(zs)
