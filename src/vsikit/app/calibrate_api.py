@@ -214,22 +214,19 @@ class CalibrateRequest(BaseModel):
 
 @router.get("/models", summary="The appearance and selection models a fit may use")
 def models() -> dict[str, Any]:
-    """The choices of ``--appearance`` and ``--selection`` with the defaults of
-    :func:`vsikit.jobs.calibrate.calibrate_site` (what a request without them fits), each
-    model's parameters and every parameter's unit (``-``: dimensionless)."""
-    import inspect
-
+    """The choices of ``--appearance`` and ``--selection`` with the defaults every front end
+    fits (:mod:`vsikit.model_defaults`: what a request without them fits), each model's
+    parameters and every parameter's unit (``-``: dimensionless)."""
     from vsikit.app.unit_forms import unit_of
     from vsikit.calibration.parameters import APPEARANCE_NAMES, SELECTION_MODEL_NAMES
-    from vsikit.jobs.calibrate import calibrate_site
+    from vsikit.model_defaults import DEFAULT_APPEARANCE, DEFAULT_SELECTION
 
-    defaults = inspect.signature(calibrate_site).parameters
     names = [n for group in (*SELECTION_MODEL_NAMES.values(), *APPEARANCE_NAMES.values())
              for n in group]
     return {"appearances": {k: list(v) for k, v in APPEARANCE_NAMES.items()},
             "selections": {k: list(v) for k, v in SELECTION_MODEL_NAMES.items()},
-            "default_appearance": defaults["appearance"].default,
-            "default_selection": defaults["selection"].default,
+            "default_appearance": DEFAULT_APPEARANCE,
+            "default_selection": DEFAULT_SELECTION,
             "units": {n: unit_of(n) or "-" for n in dict.fromkeys(names)}}
 
 

@@ -5,9 +5,9 @@ the posterior as Gaussian around the MAP point with the curvature of a linearise
 Where the objective's valley bends (the t-family's ``t10_max`` and ``t10_rate_t_kwh``
 trade along a curve: at low impact energies only their product counts), draws from that
 Gaussian leave the valley: on a synthetic site fitted with the VSI model the draws raised
-the objective by a median of 27 residual variances where a Gaussian posterior of seven
-parameters gives about 6, and the prediction bands came out lopsided (a 90 % P50 band of
--1 to +32 % around the fit at a training speed).
+the objective by a median of 19.7 residual variances where a Gaussian posterior of seven
+parameters gives about 6.3, and the prediction bands came out lopsided (a 90 % P50 band of
+-1 to +33 % around the fit at a training speed; docs/model.md, "Prediction bands").
 
 :func:`band_covariance` corrects it by adaptive importance sampling (population Monte
 Carlo), with the Laplace Gaussian as the first proposal: each draw is weighted by the true
@@ -40,8 +40,8 @@ from numpy.typing import NDArray
 
 #: Draws per importance-sampling round.
 N_BAND_DRAWS = 300
-#: The second round's proposal is the first round's covariance times this factor (heavier
-#: tails than the target, as an importance proposal needs).
+#: Each later round's proposal is the pooled estimate times this factor (heavier tails
+#: than the target, as an importance proposal needs).
 PROPOSAL_WIDENING = 1.5
 #: The pooled effective sample size the correction needs.
 MIN_EFFECTIVE_DRAWS = 60.0
@@ -72,8 +72,8 @@ def _round(post: Any, z: NDArray[np.float64], proposal: NDArray[np.float64], s2:
 def band_covariance(post: Any, z: NDArray[np.float64], cov_z: NDArray[np.float64], s2: float,
                     bounds: tuple[NDArray[np.float64], NDArray[np.float64]], seed: int = 0
                     ) -> tuple[NDArray[np.float64], float, list[str]]:
-    """The covariance (fitted space) a fit's bands draw from, the last round's effective
-    sample size, and notes.
+    """The covariance (fitted space) a fit's bands draw from, the pooled effective sample
+    size of the rounds, and notes.
 
     ``post`` gives ``residuals_many(zs)`` whose sum of squares over ``s2`` (the residual
     variance the Laplace covariance ``cov_z`` was computed with) is minus twice the log

@@ -68,6 +68,7 @@ from vsikit.calibration.parameters import (
     STRENGTH_NAMES,
     VSI_NAMES,
     ParameterSpace,
+    check_appearance,
     check_selection,
     default_vary,
 )
@@ -126,11 +127,11 @@ class Calibrator:
     energy_source:
         Impact-energy source (default: the analytic rock-bed exit energy).
     appearance:
-        ``"vsi"`` (default, :data:`vsikit.model_defaults.DEFAULT_APPEARANCE`),
+        ``"vsi"`` (default, :data:`vsikit.model_defaults.DEFAULT_APPEARANCE`): the rock's
+        own JK t-family per impact energy and surface breakage
+        (:class:`~vsikit.breakage.RockParameters` ``progeny="t10"``, ``surface_*``);
         ``"cubic"`` (thesis Eq. 2), ``"t10"`` or ``"t10e"`` (energy-dependent t10,
-        :class:`~vsikit.breakage.EnergyT10Appearance`) over the stream, or ``"vsi"``: the
-        rock's own JK t-family per impact energy and surface breakage
-        (:class:`~vsikit.breakage.RockParameters` ``progeny="t10"``, ``surface_*``).
+        :class:`~vsikit.breakage.EnergyT10Appearance`) over the stream.
     optimizer:
         ``"multistart"`` (Latin hypercube + least squares) or ``"de"`` (differential
         evolution, then a least-squares polish).
@@ -171,9 +172,7 @@ class Calibrator:
                  seed: int = 0, impacts: int = 1, no_breakage_tol_pct: float = 1.0,
                  beta_sum_one: bool = True, prior: Prior | str | None = "table3",
                  rock_type: str | None = None, selection: str = DEFAULT_SELECTION) -> None:
-        if appearance not in APPEARANCE_NAMES:
-            raise InputError(f"unknown appearance {appearance!r}; use "
-                             f"{', '.join(APPEARANCE_NAMES)}", field="appearance")
+        check_appearance(appearance)
         if optimizer not in ("multistart", "de"):
             raise InputError(f"unknown optimizer {optimizer!r}; use 'multistart' or 'de'",
                              field="optimizer")

@@ -164,21 +164,20 @@ def size_scaling_warning(feed: PSD, rock: RockParameters) -> ModelWarning | None
     if top * TOP_SIZE_FACTOR >= top_cal:
         return None
     who = f"rock {rock.name}" if rock.name else "the rock"
+    details = {"feed_P98_mm": top, "calibrated_top_size_mm": float(top_cal), "parameter": name}
     if label == "cuts":
         return ModelWarning(
             "size-scaling-extrapolated",
             f"{who} was calibrated on feeds up to {top_cal:g} mm and this feed reaches "
             f"{top:.3g} mm (P98): unless its cuts included a feed this fine, how its strength "
             f"scales with size ({name} = {getattr(rock, name):.3g}) is extrapolated here, and "
-            "one feed's two speeds seldom fix it",
-            {"feed_P98_mm": top, "calibrated_top_size_mm": float(top_cal), "parameter": name})
+            "one feed's two speeds seldom fix it", details)
     return ModelWarning(
         "size-scaling-from-prior",
         f"{who} was calibrated on feeds up to {top_cal:g} mm and its size exponent ({name} "
         f"= {getattr(rock, name):.3g}) comes from the rock type's prior, not its cuts; this "
         f"feed reaches {top:.3g} mm (P98), so its breakage leans on that prior: cuts of a "
-        "feed this fine (with the first feed's, in one site file) fix it",
-        {"feed_P98_mm": top, "calibrated_top_size_mm": float(top_cal), "parameter": name})
+        "feed this fine (with the first feed's, in one site file) fix it", details)
 
 
 def model_warnings(vsi: VSICrusher, feed: PSD,
