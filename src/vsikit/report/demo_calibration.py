@@ -47,14 +47,15 @@ def add_calibration_section(rep: Report, examples: Path, log: Callable[[str], No
                 "site": site.name, "feed": site.feed_source,
                 "train (m/s)": ", ".join(f"{v:g}" for v in val.train_speeds_m_s),
                 "parameter": k, "value": d.value, "90 % interval": f"{lo:.3g} - {hi:.3g}",
-                "from": f"{d.source} ({d.shrinkage:.2f})",
+                "from": f"{cal.params_.source(k)} ({d.shrinkage:.2f})",  # as stored
                 "train RMS (%-pt)": cal.result_.rms_total_pct})
     sec.table(pd.DataFrame(params_rows), float_format="{:.3g}",
               caption="Fitted parameters of the default model (the log-normal strength per "
                       "size with the t-family per impact and surface breakage) with 90 % "
                       "intervals (Laplace covariance in the fitted space: scales in log) and "
-                      "where each value comes from: the cuts or the prior (posterior SD / "
-                      "prior SD in brackets; above 0.8 the prior).")
+                      "where each value comes from as the database stores it: the cuts or the "
+                      "prior (posterior SD / prior SD in brackets; above 0.8, or where a "
+                      "factor-2 change leaves the fit within the noise, the prior).")
     for name, val in vals.items():
         t = val.table()
         t.insert(0, "site", name)
